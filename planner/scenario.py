@@ -1,0 +1,258 @@
+"""Scenario model and TOML loader.
+
+A scenario is the project's single input format: gliders with their start, heading, goal and height, interest
+points to visit and thermals that add range. Everything is checked on load, so the solvers can trust it: a bad
+value raises :class:`ScenarioError`, whose one-line message names the file, the field and the value.
+
+The known keys of every table live in :data:`SCHEMA`; later stages add their sections and keys there, and any
+other key is an error (a typo must never be silently ignored).
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+DEFAULT_GLIDE_RATIO = 20.0
+DEFAULT_RESERVE_M = 30.0
+DEFAULT_BANK_LIMIT_DEG = 30.0
+DEFAULT_CRUISE_SPEED_MPS = 12.0
+
+#: Allowed keys of each table. Sections of later stages are added here, in one place.
+SCHEMA: dict[str, set[str]] = {
+    "root": {"scenario", "planner", "glider", "interest_point", "thermal"},
+    "scenario": {"name", "aircraft"},
+    "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps"},
+    "glider": {"id", "start", "heading_deg", "goal", "goal_heading_deg", "altitude_m", "energy_m"},
+    "interest_point": {"id", "at"},
+    "thermal": {"id", "at", "gain_m", "energy_m"},
+}
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; the message is one line naming file, field and value."""
+
+    def __init__(self, path: str | Path, field_name: str, value: Any, reason: str):
+        self.path, self.field, self.value, self.reason = str(path), field_name, value, reason
+        super().__init__(f"{self.path}: {field_name} = {value!r}: {reason}")
+
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Glider:
+    """One glider: where it starts (heading in compass degrees), where it must end, and its range."""
+
+    id: str
+    start: Point
+    heading_deg: float
+    goal: Point
+    energy_m: float
+    altitude_m: float | None = None
+    goal_heading_deg: float | None = None
+
+
+@dataclass(frozen=True)
+class InterestPoint:
+    id: str
+    at: Point
+
+
+@dataclass(frozen=True)
+class Thermal:
+    """A thermal at a known place; ``energy_m`` is the range Delta it adds (thesis 2.4.1)."""
+
+    id: str
+    at: Point
+    energy_m: float
+    gain_m: float | None = None
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    glide_ratio: float = DEFAULT_GLIDE_RATIO
+    reserve_m: float = DEFAULT_RESERVE_M
+    bank_limit_deg: float = DEFAULT_BANK_LIMIT_DEG
+    cruise_speed_mps: float = DEFAULT_CRUISE_SPEED_MPS
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """An immutable, validated scenario. Waypoints are the interest points followed by the thermals."""
+
+    name: str
+    gliders: tuple[Glider, ...]
+    interest_points: tuple[InterestPoint, ...]
+    thermals: tuple[Thermal, ...]
+    planner: PlannerSettings = field(default_factory=PlannerSettings)
+    aircraft: str = "coopsoar-uav"
+    path: str = "<memory>"
+
+    @property
+    def waypoints(self) -> tuple[InterestPoint | Thermal, ...]:
+        return self.interest_points + self.thermals
+
+    def glider(self, glider_id: str) -> Glider:
+        return next(g for g in self.gliders if g.id == glider_id)
+
+
+class _Table:
+    """Typed reads from one TOML table, each failure a ScenarioError naming ``where.key``."""
+
+    def __init__(self, path: Path, where: str, data: Any, schema_key: str):
+        if not isinstance(data, dict):
+            raise ScenarioError(path, where, data, "must be a table")
+        self.path, self.where, self.data = path, where, data
+        unknown = sorted(set(data) - SCHEMA[schema_key])
+        if unknown:
+            raise ScenarioError(path, self._name(unknown[0]), data[unknown[0]], "unknown key")
+
+    def _name(self, key: str) -> str:
+        return f"{self.where}.{key}" if self.where else key
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def fail(self, key: str, reason: str):
+        raise ScenarioError(self.path, self._name(key), self.data.get(key), reason)
+
+    def text(self, key: str, default: str | None = None) -> str:
+        if key not in self.data:
+            if default is None:
+                self.fail(key, "missing")
+            return default
+        value = self.data[key]
+        if not isinstance(value, str) or not value.strip():
+            self.fail(key, "must be a non-empty string")
+        return value
+
+    def number(self, key: str, default: float | None = None, minimum: float | None = None,
+               positive: bool = False) -> float:
+        if key not in self.data:
+            if default is None:
+                self.fail(key, "missing")
+            return default
+        value = self.data[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(key, "must be a number")
+        if not math.isfinite(value):
+            self.fail(key, "must be finite")
+        if minimum is not None and value < minimum:
+            self.fail(key, f"must be >= {minimum:g}")
+        if positive and value <= 0:
+            self.fail(key, "must be > 0")
+        return float(value)
+
+    def optional_number(self, key: str, **limits) -> float | None:
+        return self.number(key, **limits) if key in self.data else None
+
+    def point(self, key: str) -> Point:
+        value = self.data.get(key)
+        if key not in self.data:
+            self.fail(key, "missing")
+        if (not isinstance(value, list) or len(value) != 2
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+            self.fail(key, "must be [x, y] in metres")
+        if not all(math.isfinite(v) for v in value):
+            self.fail(key, "must be finite")
+        return (float(value[0]), float(value[1]))
+
+
+def _tables(path: Path, doc: dict, key: str) -> list[dict]:
+    value = doc.get(key, [])
+    if not isinstance(value, list):
+        raise ScenarioError(path, key, value, f"must be an array of tables ([[{key}]])")
+    return value
+
+
+def _unique_id(path: Path, table: _Table, seen: dict[str, str]) -> str:
+    ident = table.text("id")
+    if ident == "goal":
+        table.fail("id", "'goal' is reserved for the glider's goal")
+    if ident in seen:
+        table.fail("id", f"duplicate id (already used by {seen[ident]})")
+    seen[ident] = table.where
+    return ident
+
+
+def _exactly_one(table: _Table, first: str, second: str) -> str:
+    present = [k for k in (first, second) if table.has(k)]
+    if len(present) != 1:
+        where = f"{table.where}.{first}" if table.where else first
+        raise ScenarioError(table.path, f"{where}|{second}", present or None,
+                            f"give exactly one of {first} and {second}")
+    return present[0]
+
+
+def _planner(path: Path, doc: dict) -> PlannerSettings:
+    t = _Table(path, "planner", doc.get("planner", {}), "planner")
+    return PlannerSettings(
+        glide_ratio=t.number("glide_ratio", DEFAULT_GLIDE_RATIO, positive=True),
+        reserve_m=t.number("reserve_m", DEFAULT_RESERVE_M, minimum=0.0),
+        bank_limit_deg=t.number("bank_limit_deg", DEFAULT_BANK_LIMIT_DEG, positive=True),
+        cruise_speed_mps=t.number("cruise_speed_mps", DEFAULT_CRUISE_SPEED_MPS, positive=True),
+    )
+
+
+def _glider(path: Path, t: _Table, ident: str, settings: PlannerSettings) -> Glider:
+    altitude = None
+    if _exactly_one(t, "altitude_m", "energy_m") == "altitude_m":
+        altitude = t.number("altitude_m")
+        energy = (altitude - settings.reserve_m) * settings.glide_ratio
+        if energy < 0:
+            t.fail("altitude_m", f"below the reserve of {settings.reserve_m:g} m (negative energy)")
+    else:
+        energy = t.number("energy_m", minimum=0.0)
+    goal_heading = t.optional_number("goal_heading_deg")
+    return Glider(ident, t.point("start"), t.number("heading_deg"), t.point("goal"), energy, altitude,
+                  goal_heading)
+
+
+def _thermal(t: _Table, ident: str, settings: PlannerSettings) -> Thermal:
+    gain = None
+    if _exactly_one(t, "gain_m", "energy_m") == "gain_m":
+        gain = t.number("gain_m", minimum=0.0)
+        energy = gain * settings.glide_ratio
+    else:
+        energy = t.number("energy_m", minimum=0.0)
+    return Thermal(ident, t.point("at"), energy, gain)
+
+
+def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
+    """Validate a parsed TOML document into a :class:`Scenario` (raises ScenarioError)."""
+    path = Path(path)
+    _Table(path, "", doc, "root")
+    head = _Table(path, "scenario", doc.get("scenario", {}), "scenario")
+    if "scenario" not in doc:
+        raise ScenarioError(path, "scenario", None, "missing [scenario] table")
+    settings = _planner(path, doc)
+    seen: dict[str, str] = {}
+    gliders, ips, thermals = [], [], []
+    for i, raw in enumerate(_tables(path, doc, "glider")):
+        t = _Table(path, f"glider[{i}]", raw, "glider")
+        gliders.append(_glider(path, t, _unique_id(path, t, seen), settings))
+    if not gliders:
+        raise ScenarioError(path, "glider", None, "at least one [[glider]] is needed")
+    for i, raw in enumerate(_tables(path, doc, "interest_point")):
+        t = _Table(path, f"interest_point[{i}]", raw, "interest_point")
+        ips.append(InterestPoint(_unique_id(path, t, seen), t.point("at")))
+    for i, raw in enumerate(_tables(path, doc, "thermal")):
+        t = _Table(path, f"thermal[{i}]", raw, "thermal")
+        thermals.append(_thermal(t, _unique_id(path, t, seen), settings))
+    return Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings,
+                    head.text("aircraft", "coopsoar-uav"), str(path))
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file (raises ScenarioError, including for unreadable files)."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ScenarioError(path, "file", str(path), exc.strerror or "cannot be read") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(path, "toml", None, f"not valid TOML ({exc})") from None
+    return parse_scenario(doc, path)

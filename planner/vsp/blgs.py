@@ -1,0 +1,183 @@
+"""Bi-Level Graph Search (thesis section 2.4): uniform-cost search over waypoint assignments (Algorithm 2)
+over an A* search over one glider's visiting sequences (Algorithm 1).
+
+The upper level is written once and takes its lower level as a :class:`LowerLevel` object, so the LPA*
+variant of section 2.5 (``planner.vsp.lpa``) differs only in how a glider's best sequence is recomputed.
+
+Choices where the thesis is silent:
+
+* A glider whose assigned waypoints admit no feasible route to its goal (possible when it needs a thermal it
+  has not been given yet) carries the cost |start - goal| (a lower bound on any route) at inner nodes; a goal
+  node with such a glider is not a solution and is never queued.
+* Lower-level results are memoised per (glider, assigned set) in :class:`AStarLowerLevel`: the thesis notes that
+  the same assignment always gives the same lower-level answer, and the upper level reaches one set many times.
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import time
+from dataclasses import dataclass
+from typing import Protocol
+
+from planner.vsp.problem import VisitPlan, VspProblem, infeasible_plan, plan_from_sequences
+
+
+@dataclass(frozen=True)
+class LowerResult:
+    """Best sequence of one glider over its assigned waypoints: lambda-hat, T_L and k-hat of Algorithm 1."""
+
+    sequence: tuple[int, ...] | None    # None: no feasible route to the goal yet
+    cost: float                         # T_L, or the start-goal lower bound when infeasible
+    unvisited: int
+
+    @property
+    def feasible(self) -> bool:
+        return self.sequence is not None
+
+
+class LowerLevel(Protocol):
+    expanded: int
+
+    def root(self, glider: int) -> tuple[LowerResult, object]:
+        """Result and search state of a glider with nothing assigned."""
+
+    def assign(self, glider: int, state: object, assigned: frozenset, waypoint: int) -> tuple[LowerResult, object]:
+        """Result and state after ``waypoint`` joins the glider's ``assigned`` set (which already holds it)."""
+
+
+def direct_result(problem: VspProblem, glider: int, n_assigned_ip: int) -> LowerResult:
+    """Fallback for a glider that cannot reach its goal over its assigned waypoints."""
+    return LowerResult(None, float(problem.start_goal[glider]), n_assigned_ip)
+
+
+class AStarLowerLevel:
+    """Algorithm 1: A* over sequences with heuristic zeta (eq. 2.4.6) and penalty P_L (eq. 2.4.5)."""
+
+    def __init__(self, problem: VspProblem):
+        self.problem = problem
+        self.expanded = 0
+        self.memo: dict[tuple[int, frozenset], LowerResult] = {}
+        self.memo_hits = 0
+
+    def root(self, glider: int) -> tuple[LowerResult, object]:
+        return self.search(glider, frozenset()), None
+
+    def assign(self, glider, state, assigned, waypoint):
+        return self.search(glider, assigned), None
+
+    def search(self, glider: int, assigned: frozenset) -> LowerResult:
+        key = (glider, assigned)
+        if key in self.memo:
+            self.memo_hits += 1
+            return self.memo[key]
+        result = self.memo[key] = self._astar(glider, sorted(assigned))
+        return result
+
+    def _min_separation(self, glider: int, assigned: list[int]) -> float:
+        """E_min of eq. 2.4.6: least distance between any two of the assigned points, start and goal."""
+        p = self.problem
+        candidates = [p.start_goal[glider]]
+        candidates += [p.from_start[glider, j] for j in assigned] + [p.to_goal[glider, j] for j in assigned]
+        candidates += [p.dist[a, b] for a, b in itertools.combinations(assigned, 2)]
+        return float(min(candidates))
+
+    def _astar(self, glider: int, assigned: list[int]) -> LowerResult:
+        p = self.problem
+        n_ip = sum(1 for j in assigned if j < p.n_ip)
+        e_min = self._min_separation(glider, assigned)
+        penalty = p.energy[glider] + sum(p.delta[j] for j in assigned) + 1.0      # P_L, eq. 2.4.5
+        goal = -1
+        tie = itertools.count()
+        # entries: (V_L + zeta, tie, V_L, T_L, sequence, energy available when leaving the last point)
+        open_set = [(e_min * (n_ip + 1), next(tie), 0.0, 0.0, (), float(p.energy[glider]))]
+        while open_set:
+            _, _, _, travelled, seq, budget = heapq.heappop(open_set)
+            self.expanded += 1
+            if seq and seq[-1] == goal:
+                visited_ip = sum(1 for j in seq if 0 <= j < p.n_ip)
+                return LowerResult(seq[:-1], travelled, n_ip - visited_ip)
+            last = seq[-1] if seq else None
+            remaining_ip = n_ip - sum(1 for j in seq if j < p.n_ip)
+            for mu in [j for j in assigned if j not in seq] + [goal]:
+                if mu == goal:
+                    leg = p.start_goal[glider] if last is None else p.to_goal[glider, last]
+                else:
+                    leg = p.from_start[glider, mu] if last is None else p.dist[last, mu]
+                cost = travelled + leg                                          # T_L, eq. 2.4.3
+                if cost > budget:                                               # Algorithm 1, line 13
+                    continue
+                if mu == goal:
+                    value, zeta = cost + remaining_ip * penalty, 0.0            # eq. 2.4.4
+                else:
+                    value = cost
+                    zeta = e_min * (remaining_ip - (1 if mu < p.n_ip else 0) + 1)
+                heapq.heappush(open_set, (value + zeta, next(tie), value, cost, seq + (mu,),
+                                          budget + (p.delta[mu] if mu != goal else 0.0)))
+        return direct_result(p, glider, n_ip)
+
+
+@dataclass
+class _UpperNode:
+    owner: tuple[int, ...]                 # tau: glider index + 1 per waypoint, 0 = unassigned
+    results: tuple[LowerResult, ...]
+    states: tuple[object, ...]
+
+
+def upper_search(problem: VspProblem, lower: LowerLevel, solver: str) -> VisitPlan:
+    """Algorithm 2: uniform-cost search over assignment vectors tau with goal penalty P_U (eqs. 2.4.9-2.4.11)."""
+    started = time.perf_counter()
+    penalty = problem.penalty
+    roots = [lower.root(g) for g in range(problem.n_v)]
+    root = _UpperNode((0,) * problem.n_wp, tuple(r for r, _ in roots), tuple(s for _, s in roots))
+    generated = {root.owner}
+    tie = itertools.count()
+    open_set = [(_value(root, penalty), next(tie), root)] if math.isfinite(_value(root, penalty)) else []
+    expanded = 0
+    while open_set:
+        value, _, node = heapq.heappop(open_set)
+        expanded += 1
+        if 0 not in node.owner:
+            sequences = [r.sequence for r in node.results]
+            return plan_from_sequences(solver, problem, sequences, _stats(started, expanded, len(generated), lower))
+        for j, glider in itertools.product(range(problem.n_wp), range(problem.n_v)):
+            if node.owner[j] != 0:
+                continue
+            owner = node.owner[:j] + (glider + 1,) + node.owner[j + 1:]
+            if owner in generated:                                   # "V_U(tau') = infinity" of Algorithm 2
+                continue
+            generated.add(owner)
+            assigned = frozenset(i for i, o in enumerate(owner) if o == glider + 1)
+            result, state = lower.assign(glider, node.states[glider], assigned, j)
+            child = _UpperNode(owner, _replace(node.results, glider, result), _replace(node.states, glider, state))
+            child_value = _value(child, penalty)
+            if math.isfinite(child_value):
+                heapq.heappush(open_set, (child_value, next(tie), child))
+    return infeasible_plan(solver, problem, _stats(started, expanded, len(generated), lower))
+
+
+def _replace(values: tuple, index: int, value) -> tuple:
+    return values[:index] + (value,) + values[index + 1:]
+
+
+def _value(node: _UpperNode, penalty: float) -> float:
+    """V_U of eq. 2.4.10; a completed assignment with an infeasible glider is no solution at all."""
+    total = math.fsum(r.cost for r in node.results)                     # T_U, eq. 2.4.9
+    if 0 in node.owner:
+        return total
+    if not all(r.feasible for r in node.results):
+        return math.inf
+    return total + penalty * sum(r.unvisited for r in node.results)
+
+
+def _stats(started: float, expanded: int, generated: int, lower: LowerLevel) -> dict:
+    stats = {"time_s": time.perf_counter() - started, "upper_expanded": expanded,
+             "upper_generated": generated, "lower_expanded": lower.expanded}
+    if hasattr(lower, "memo_hits"):
+        stats["lower_memo_hits"] = lower.memo_hits
+    return stats
+
+
+def solve(problem: VspProblem) -> VisitPlan:
+    return upper_search(problem, AStarLowerLevel(problem), "blgs")

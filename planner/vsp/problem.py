@@ -1,0 +1,127 @@
+"""The visitation sequence planning problem in array form, and the plan every solver returns.
+
+Semantics (chapter 2 of the thesis, made precise): each glider flies start -> distinct waypoints -> goal.
+Reaching each next point, the goal included, is feasible when the cumulative straight-line distance so far is
+at most the glider's range epsilon plus the Delta of the thermals it visited strictly before that point. Each
+waypoint serves at most one glider. Objective: fewest unvisited interest points, then least total distance.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planner.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class VspProblem:
+    """Distances and energies of a scenario, indexed by waypoint number (interest points first)."""
+
+    n_ip: int
+    delta: np.ndarray          # (n_wp,) range added by each waypoint (0 for interest points)
+    dist: np.ndarray           # (n_wp, n_wp) waypoint-to-waypoint distance
+    from_start: np.ndarray     # (n_v, n_wp) distance from each glider's start
+    to_goal: np.ndarray        # (n_v, n_wp) distance to each glider's goal
+    start_goal: np.ndarray     # (n_v,) direct distance start -> goal
+    energy: np.ndarray         # (n_v,) range epsilon of each glider
+
+    @property
+    def n_wp(self) -> int:
+        return len(self.delta)
+
+    @property
+    def n_v(self) -> int:
+        return len(self.energy)
+
+    def is_thermal(self, j: int) -> bool:
+        return j >= self.n_ip
+
+    @property
+    def penalty(self) -> float:
+        """P_U of eq. 2.4.11: more than all the energy the team could ever have."""
+        return float(self.energy.sum() + self.delta.sum() + 1.0)
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> "VspProblem":
+        wp = np.array([w.at for w in scenario.waypoints], dtype=float).reshape(-1, 2)
+        starts = np.array([g.start for g in scenario.gliders], dtype=float)
+        goals = np.array([g.goal for g in scenario.gliders], dtype=float)
+        delta = np.array([0.0] * len(scenario.interest_points) + [t.energy_m for t in scenario.thermals])
+        return cls(
+            n_ip=len(scenario.interest_points),
+            delta=delta,
+            dist=np.linalg.norm(wp[:, None, :] - wp[None, :, :], axis=-1),
+            from_start=np.linalg.norm(starts[:, None, :] - wp[None, :, :], axis=-1),
+            to_goal=np.linalg.norm(goals[:, None, :] - wp[None, :, :], axis=-1),
+            start_goal=np.linalg.norm(starts - goals, axis=-1),
+            energy=np.array([g.energy_m for g in scenario.gliders], dtype=float),
+        )
+
+    def route_length(self, glider: int, sequence: tuple[int, ...]) -> float | None:
+        """Length of start -> sequence -> goal, or None when some point of it cannot be reached."""
+        budget = float(self.energy[glider])
+        travelled, last = 0.0, None
+        for j in sequence:
+            travelled += self.from_start[glider, j] if last is None else self.dist[last, j]
+            if travelled > budget:
+                return None
+            budget += self.delta[j]
+            last = j
+        travelled += self.start_goal[glider] if last is None else self.to_goal[glider, last]
+        return None if travelled > budget else float(travelled)
+
+
+@dataclass(frozen=True)
+class VisitPlan:
+    """A solver's answer: one waypoint sequence per glider (goal implied), or infeasible."""
+
+    solver: str
+    sequences: tuple[tuple[int, ...], ...] | None
+    costs: tuple[float, ...] | None
+    n_ip: int
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def feasible(self) -> bool:
+        return self.sequences is not None
+
+    @property
+    def unvisited(self) -> tuple[int, ...]:
+        visited = {j for seq in self.sequences or () for j in seq}
+        return tuple(j for j in range(self.n_ip) if j not in visited)
+
+    @property
+    def total_cost(self) -> float:
+        return math.fsum(self.costs) if self.costs else math.inf
+
+    def objective(self) -> tuple[int, float]:
+        """(unvisited interest points, total distance), compared lexicographically."""
+        if not self.feasible:
+            return (self.n_ip + 1, math.inf)
+        return (len(self.unvisited), self.total_cost)
+
+    def check(self, problem: VspProblem) -> None:
+        """Raise AssertionError unless every route is feasible, waypoints are disjoint and costs are right."""
+        if not self.feasible:
+            return
+        used = [j for seq in self.sequences for j in seq]
+        assert len(used) == len(set(used)), f"waypoint served twice: {self.sequences}"
+        for glider, (seq, cost) in enumerate(zip(self.sequences, self.costs)):
+            length = problem.route_length(glider, seq)
+            assert length is not None, f"glider {glider} route {seq} is infeasible"
+            assert math.isclose(length, cost, rel_tol=1e-9, abs_tol=1e-6), (length, cost)
+
+
+def infeasible_plan(solver: str, problem: VspProblem, stats: dict) -> VisitPlan:
+    return VisitPlan(solver, None, None, problem.n_ip, stats)
+
+
+def plan_from_sequences(solver: str, problem: VspProblem, sequences, stats: dict) -> VisitPlan:
+    """Build a plan from per-glider sequences, recomputing each cost exactly from the problem."""
+    sequences = tuple(tuple(int(j) for j in seq) for seq in sequences)
+    costs = tuple(problem.route_length(g, seq) for g, seq in enumerate(sequences))
+    if any(c is None for c in costs):
+        raise AssertionError(f"{solver} produced an infeasible route: {sequences}")
+    return VisitPlan(solver, sequences, costs, problem.n_ip, stats)
