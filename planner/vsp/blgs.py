@@ -60,6 +60,9 @@ class AStarLowerLevel:
         self.expanded = 0
         self.memo: dict[tuple[int, frozenset], LowerResult] = {}
         self.memo_hits = 0
+        # plain lists: the inner loop of A* runs far faster on them than on numpy scalars
+        self.tables = (problem.dist.tolist(), problem.from_start.tolist(), problem.to_goal.tolist(),
+                       problem.delta.tolist())
 
     def root(self, glider: int) -> tuple[LowerResult, object]:
         return self.search(glider, frozenset()), None
@@ -85,36 +88,35 @@ class AStarLowerLevel:
 
     def _astar(self, glider: int, assigned: list[int]) -> LowerResult:
         p = self.problem
-        n_ip = sum(1 for j in assigned if j < p.n_ip)
+        dist, from_start, to_goal, delta = self.tables
+        is_ip = [j < p.n_ip for j in range(p.n_wp)]
+        n_ip = sum(1 for j in assigned if is_ip[j])
         e_min = self._min_separation(glider, assigned)
-        penalty = p.energy[glider] + sum(p.delta[j] for j in assigned) + 1.0      # P_L, eq. 2.4.5
-        goal = -1
+        penalty = float(p.energy[glider]) + sum(delta[j] for j in assigned) + 1.0  # P_L, eq. 2.4.5
+        start_goal, home = float(p.start_goal[glider]), to_goal[glider]
         tie = itertools.count()
-        # entries: (V_L + zeta, tie, V_L, T_L, sequence, energy available when leaving the last point)
-        open_set = [(e_min * (n_ip + 1), next(tie), 0.0, 0.0, (), float(p.energy[glider]))]
+        # entries: (V_L + zeta, tie, T_L, sequence, energy when leaving the last point, unvisited IPs, at goal)
+        open_set = [(e_min * (n_ip + 1), next(tie), 0.0, (), float(p.energy[glider]), n_ip, False)]
         while open_set:
-            _, _, _, travelled, seq, budget = heapq.heappop(open_set)
+            _, _, travelled, seq, budget, remaining_ip, at_goal = heapq.heappop(open_set)
             self.expanded += 1
-            if seq and seq[-1] == goal:
-                visited_ip = sum(1 for j in seq if 0 <= j < p.n_ip)
-                return LowerResult(seq[:-1], travelled, n_ip - visited_ip)
-            last = seq[-1] if seq else None
-            remaining_ip = n_ip - sum(1 for j in seq if j < p.n_ip)
-            for mu in [j for j in assigned if j not in seq] + [goal]:
-                if mu == goal:
-                    leg = p.start_goal[glider] if last is None else p.to_goal[glider, last]
-                else:
-                    leg = p.from_start[glider, mu] if last is None else p.dist[last, mu]
-                cost = travelled + leg                                          # T_L, eq. 2.4.3
-                if cost > budget:                                               # Algorithm 1, line 13
+            if at_goal:
+                return LowerResult(seq, travelled, remaining_ip)
+            legs = from_start[glider] if not seq else dist[seq[-1]]
+            to_home = travelled + (start_goal if not seq else home[seq[-1]])
+            if to_home <= budget:                                              # Algorithm 1, line 13
+                value = to_home + remaining_ip * penalty                       # eq. 2.4.4, zeta = 0
+                heapq.heappush(open_set, (value, next(tie), to_home, seq, budget, remaining_ip, True))
+            for mu in assigned:
+                if mu in seq:
                     continue
-                if mu == goal:
-                    value, zeta = cost + remaining_ip * penalty, 0.0            # eq. 2.4.4
-                else:
-                    value = cost
-                    zeta = e_min * (remaining_ip - (1 if mu < p.n_ip else 0) + 1)
-                heapq.heappush(open_set, (value + zeta, next(tie), value, cost, seq + (mu,),
-                                          budget + (p.delta[mu] if mu != goal else 0.0)))
+                cost = travelled + legs[mu]                                    # T_L, eq. 2.4.3
+                if cost > budget:                                              # Algorithm 1, line 13
+                    continue
+                left = remaining_ip - is_ip[mu]
+                zeta = e_min * (left + 1)                                      # eq. 2.4.6
+                heapq.heappush(open_set, (cost + zeta, next(tie), cost, seq + (mu,), budget + delta[mu], left,
+                                          False))
         return direct_result(p, glider, n_ip)
 
 

@@ -93,11 +93,17 @@ def _supersets(mask: int, n: int) -> np.ndarray:
     return subs | mask
 
 
-def _combine(tables: list[GliderTable], scores: list[np.ndarray], n: int) -> list[int] | None:
-    """Choose disjoint masks, one per glider, minimising the summed score; None when nothing is feasible."""
+def _combine(scores: list[np.ndarray], n: int) -> list[int] | None:
+    """Choose disjoint masks, one per glider, minimising the summed score; None when nothing is feasible.
+
+    ``best[M]`` is the best score of the gliders so far using only waypoints of M. Each middle glider costs a sweep
+    over its feasible masks and their supersets (3^n at worst); the last glider needs ``best`` only on the full set,
+    which is one vectorised pass.
+    """
+    full = (1 << n) - 1
     best, choice = _subset_minimum(scores[0], n)
     choices = [choice]                       # choices[k][M]: mask of glider k in the best plan within M
-    for score in scores[1:]:
+    for score in scores[1:-1]:
         new_best, new_choice = np.full_like(best, np.inf), np.zeros_like(choice)
         for m in np.flatnonzero(np.isfinite(score)):
             sup = _supersets(int(m), n)
@@ -107,11 +113,17 @@ def _combine(tables: list[GliderTable], scores: list[np.ndarray], n: int) -> lis
             new_choice[sup[better]] = m
         best = new_best
         choices.append(new_choice)
-    full = (1 << n) - 1
+    if len(scores) > 1:
+        masks = np.arange(1 << n, dtype=np.int64)
+        total = scores[-1] + best[full ^ masks]
+        last = int(np.argmin(total))
+        best = np.full_like(best, np.inf)
+        best[full] = total[last]
+        choices.append(np.full_like(choice, last))
     if not np.isfinite(best[full]):
         return None
     masks, rest = [], full
-    for k in range(len(tables) - 1, -1, -1):
+    for k in range(len(scores) - 1, -1, -1):
         m = int(choices[k][rest])
         masks.append(m)
         rest ^= m
@@ -125,7 +137,7 @@ def solve(problem: VspProblem) -> VisitPlan:
     masks = np.arange(1 << n, dtype=np.int64)
     ip_count = _popcount(masks & ((1 << problem.n_ip) - 1))
     scores = [t.length - problem.penalty * ip_count for t in tables]
-    chosen = _combine(tables, scores, n)
+    chosen = _combine(scores, n)
     stats = {"time_s": time.perf_counter() - started, "states": problem.n_v * (1 << n) * n,
              "feasible_sets": int(sum(np.isfinite(t.length).sum() for t in tables))}
     if chosen is None:

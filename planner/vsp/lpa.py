@@ -59,17 +59,18 @@ class LpaGraph:
     # --- graph -------------------------------------------------------------------------------------------
     def cost(self, u: tuple, v: tuple) -> float:
         """Edge cost c(u, v) under the current assignment (feasibility pruning of Algorithm 1 included)."""
-        p, gl = self.lower.problem, self.glider
+        gl = self.glider
         if v is SUPER:
             return self.lower.penalty[gl] * (self.n_assigned_ip - self.lower.visited_ip(u))
         j = v[-1]
         if j != GOAL and j not in self.assigned:
             return INF
+        dist, from_start, to_goal, start_goal = self.lower.tables
         last = u[-1] if u else None
         if j == GOAL:
-            leg = p.start_goal[gl] if last is None else p.to_goal[gl, last]
+            leg = start_goal[gl] if last is None else to_goal[gl][last]
         else:
-            leg = p.from_start[gl, j] if last is None else p.dist[last, j]
+            leg = from_start[gl][j] if last is None else dist[last][j]
         travelled, budget = self.lower.prefix(gl, u)
         return leg if travelled + leg <= budget else INF
 
@@ -181,6 +182,8 @@ class LpaLowerLevel:
         self.penalty = [float(problem.energy[g] + problem.delta.sum() + 1.0) for g in range(problem.n_v)]
         self.e_min = [self._min_separation(g) for g in range(problem.n_v)]
         self._prefix: dict = {}
+        self.tables = (problem.dist.tolist(), problem.from_start.tolist(), problem.to_goal.tolist(),
+                       problem.start_goal.tolist())
         self.memo: dict[tuple[int, frozenset], tuple[LowerResult, LpaGraph]] = {}
         self.memo_hits = 0
 
@@ -197,10 +200,11 @@ class LpaLowerLevel:
             if not seq:
                 self._prefix[key] = (0.0, float(self.problem.energy[glider]))
             else:
-                p, last = self.problem, seq[-1]
+                dist, from_start, _, _ = self.tables
+                last = seq[-1]
                 travelled, budget = self.prefix(glider, seq[:-1])
-                leg = p.from_start[glider, last] if len(seq) == 1 else p.dist[seq[-2], last]
-                self._prefix[key] = (travelled + leg, budget + p.delta[last])
+                leg = from_start[glider][last] if len(seq) == 1 else dist[seq[-2]][last]
+                self._prefix[key] = (travelled + leg, budget + float(self.problem.delta[last]))
         return self._prefix[key]
 
     def visited_ip(self, seq: tuple) -> int:
