@@ -1,0 +1,432 @@
+"""Energy-preserving paths (thesis chapter 3): each glider's VSP sequence becomes a chain of PH quintics of least
+total arc length under a curvature bound.
+
+The optimisation variables are the preimage coefficients w0, w1, w2 (u and v of the thesis) of every leg:
+
+* the start heading (3.4.3) fixes the direction of the first leg's w0, leaving its magnitude free (likewise the
+  last leg's w2 when the scenario gives a goal heading);
+* at an interest point the next leg's w0 *is* the previous leg's w2 (hodograph continuity, 3.4.5, built into the
+  variables) and curvature continuity (3.4.6) is reached by a quadratic-penalty continuation, then checked: a
+  jump above 0.1 % of kappa_max is reported; after a thermal the next w0 is free;
+* each leg ends at its waypoint (3.4.2) by construction: given w0 and w2 the end-point condition is a quadratic
+  in w1 (the Hermite formula), so w1 is computed, not searched for;
+* |kappa| <= kappa_max (3.4.4) is imposed at dense samples with a margin, and then *certified* on the whole curve
+  by Bernstein-coefficient bounds (``curvature_bound``); a leg that fails is retried with more samples and more
+  margin, and is finally reported with the violated constraint and its size, never as good.
+
+The objective (3.4.7) and the constraints are smooth in the variables and get analytic gradients; SLSQP
+starts from the Hermite interpolants. Gliders share no constraint, so each glider is optimised on its own, which
+gives the same optimum as one joint problem and scales linearly with the team.
+"""
+from __future__ import annotations
+
+import cmath
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from planner.ph import bernstein
+from planner.ph.quintic import PHQuintic, curvature_bound, hermite
+
+G = 9.80665
+END_POINT_TOL_M = 0.01
+CONTINUITY_TOL = 1e-3            # curvature jump allowed at an interest point, relative to kappa_max
+PENALTY_WEIGHTS = (1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4, 1e5)
+ATTEMPTS = ((32, 0.01), (64, 0.03), (128, 0.08))    # (samples per leg, curvature margin) tried in turn
+
+
+def kappa_max(bank_limit_deg: float, cruise_speed_mps: float) -> float:
+    """Curvature of a coordinated turn at the bank limit and cruise speed: g tan(phi) / v^2 (eq. 3.2.9)."""
+    return G * math.tan(math.radians(bank_limit_deg)) / cruise_speed_mps ** 2
+
+
+def compass_to_complex(heading_deg: float) -> complex:
+    """Unit direction of a compass heading in the local frame (x east, y north)."""
+    return cmath.exp(1j * math.radians(90.0 - heading_deg))
+
+
+@dataclass(frozen=True)
+class Violation:
+    constraint: str      # "curvature", "end_point" or "curvature_continuity"
+    value: float
+    limit: float
+
+
+@dataclass(frozen=True)
+class Leg:
+    start_id: str
+    end_id: str
+    curve: PHQuintic
+    straight_line_m: float
+    max_curvature: float          # certified upper bound of |kappa| over the whole leg
+    violations: tuple[Violation, ...] = ()
+
+    @property
+    def arc_length_m(self) -> float:
+        return self.curve.arc_length()
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations
+
+
+@dataclass(frozen=True)
+class GliderRoute:
+    id: str
+    legs: tuple[Leg, ...]
+    iterations: int
+    message: str
+
+    @property
+    def arc_length_m(self) -> float:
+        return math.fsum(leg.arc_length_m for leg in self.legs)
+
+    @property
+    def straight_line_m(self) -> float:
+        return math.fsum(leg.straight_line_m for leg in self.legs)
+
+    @property
+    def feasible(self) -> bool:
+        return all(leg.feasible for leg in self.legs)
+
+
+@dataclass(frozen=True)
+class RoutePlan:
+    gliders: tuple[GliderRoute, ...]
+    kappa_max: float
+    time_s: float
+
+    @property
+    def iterations(self) -> int:
+        return sum(g.iterations for g in self.gliders)
+
+    @property
+    def feasible(self) -> bool:
+        return all(g.feasible for g in self.gliders)
+
+
+@dataclass(frozen=True)
+class RouteProblem:
+    """One glider's chain: points[0] = start, points[-1] = goal; smooth[j] says point j+1 is an interest point."""
+
+    ids: tuple[str, ...]
+    points: tuple[complex, ...]
+    smooth: tuple[bool, ...]
+    start_heading: complex
+    goal_heading: complex | None
+    kappa_max: float
+
+    @property
+    def n_legs(self) -> int:
+        return len(self.points) - 1
+
+
+class _Layout:
+    """Maps the real variable vector x to every leg's end coefficients: (w0, w2) = (C @ x).reshape(n_legs, 2).
+
+    w1 is not a variable: given w0 and w2 the end-point condition (3.4.2) is a quadratic in w1 (the Hermite
+    formula), so every iterate ends exactly at its waypoints and the program keeps only the constraints that
+    matter. The branch of the square root is the one of the Hermite start, followed continuously.
+    """
+
+    def __init__(self, problem: RouteProblem):
+        rows: list[dict[int, complex]] = []
+        n = 0
+
+        def free() -> dict[int, complex]:
+            nonlocal n
+            n += 2
+            return {n - 2: 1.0, n - 1: 1j}
+
+        def along(direction: complex) -> dict[int, complex]:
+            nonlocal n
+            n += 1
+            return {n - 1: cmath.sqrt(direction)}
+
+        for j in range(problem.n_legs):
+            if j == 0:
+                w0 = along(problem.start_heading)
+            elif problem.smooth[j - 1]:
+                w0 = rows[-1]                         # 3.4.5: w0 of this leg is w2 of the last
+            else:
+                w0 = free()
+            last = j == problem.n_legs - 1
+            w2 = along(problem.goal_heading) if last and problem.goal_heading is not None else free()
+            rows += [w0, w2]
+        self.n = n
+        self.C = np.zeros((len(rows), n), dtype=complex)
+        for r, coefficients in enumerate(rows):
+            for i, c in coefficients.items():
+                self.C[r, i] = c
+
+    def ends(self, x: np.ndarray) -> np.ndarray:
+        return (self.C @ x).reshape(-1, 2)
+
+    def real_gradient(self, g: np.ndarray) -> np.ndarray:
+        """Gradient in x of real functions whose complex gradients (d/dRe w + i d/dIm w) in (w0, w2) are g's rows."""
+        return np.real(np.conj(g.reshape(g.shape[0], -1)) @ self.C)
+
+
+def _middle(ends: np.ndarray, chords: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """w1 of every leg from its w0, w2 and chord (Hermite end-point condition), with dw1/dw0 and dw1/dw2."""
+    w0, w2 = ends.T
+    z = 120 * chords - 15 * (w0 * w0 + w2 * w2) + 10 * w0 * w2
+    root = np.sqrt(z)
+    root = np.where(np.real(root * np.conj(reference)) >= 0, root, -root)
+    safe = np.where(np.abs(root) > 1e-300, root, 1e-300)
+    w1 = -0.75 * (w0 + w2) + 0.25 * root
+    d_w0 = -0.75 + 0.25 * (-30 * w0 + 10 * w2) / (2 * safe)
+    d_w2 = -0.75 + 0.25 * (-30 * w2 + 10 * w0) / (2 * safe)
+    return w1, np.stack([d_w0, d_w2], axis=1)
+
+
+def _fold(g: np.ndarray, dw1: np.ndarray) -> np.ndarray:
+    """Complex gradients in (w0, w1, w2) -> in (w0, w2), w1 depending holomorphically on both (chain rule)."""
+    return np.stack([g[..., 0] + np.conj(dw1[..., 0]) * g[..., 1], g[..., 2] + np.conj(dw1[..., 1]) * g[..., 1]],
+                    axis=-1)
+
+
+def _length_gradient(W: np.ndarray) -> np.ndarray:
+    """Complex gradient of each leg's arc length in (w0, w1, w2)."""
+    w0, w1, w2 = W.T
+    return np.stack([(2 * w0 + w1 + w2 / 3) / 5, (w0 + 4 * w1 / 3 + w2) / 5, (w0 / 3 + w1 + 2 * w2) / 5], axis=1)
+
+
+def _arc_lengths(W: np.ndarray) -> np.ndarray:
+    w0, w1, w2 = W.T
+    return (abs(w0) ** 2 + np.real(w0 * np.conj(w1)) + (2 * abs(w1) ** 2 + np.real(w0 * np.conj(w2))) / 3
+            + np.real(w1 * np.conj(w2)) + abs(w2) ** 2) / 5
+
+
+class _Program:
+    """The nonlinear program of one glider, in units scaled by a length L so that the numbers stay near 1."""
+
+    def __init__(self, problem: RouteProblem, samples: int, margin: float):
+        self.problem, self.layout = problem, _Layout(problem)
+        points = np.array(problem.points)
+        self.scale = max(float(np.abs(np.diff(points)).max()), 1.0)
+        self.chords = np.diff(points) / self.scale
+        self.kappa = problem.kappa_max * self.scale * (1.0 - margin)
+        t = np.linspace(0.0, 1.0, samples)
+        self.B, self.dB = bernstein.basis(2, t), bernstein.derivative_basis(2, t)
+        self.smooth_joints = [j for j in range(problem.n_legs - 1) if problem.smooth[j]]
+        self._cache: tuple = (None, None)
+        self.x0, self.reference = self._hermite_start()
+
+    def coefficients(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(W, dw1): every leg's (w0, w1, w2) and the derivatives of w1 in (w0, w2); the optimiser asks for the
+        same x several times in a row (objective, constraints, gradients), so the last answer is kept."""
+        key = x.tobytes()
+        if self._cache[0] != key:
+            ends = self.layout.ends(x)
+            w1, dw1 = _middle(ends, self.chords, self.reference)
+            self._cache = (key, (np.stack([ends[:, 0], w1, ends[:, 1]], axis=1), dw1))
+        return self._cache[1]
+
+    def penalised(self, weight: float):
+        """Objective and gradient of length + weight * sum(continuity^2), the continuation towards (3.4.6)."""
+        def value(x):
+            return self.length(x) + weight * float(np.sum(self.continuity(x) ** 2))
+
+        def gradient(x):
+            return self.length_jac(x) + 2 * weight * self.continuity(x) @ np.atleast_2d(self.continuity_jac(x))
+        return value, gradient
+
+    def curvature_jump(self, x) -> float:
+        """Largest curvature jump at an interest point, in 1/m: 4 |continuity| / |w2|^4, unscaled."""
+        if not self.smooth_joints:
+            return 0.0
+        W, _ = self.coefficients(x)
+        j = np.array(self.smooth_joints, dtype=int)
+        return float(np.max(4 * np.abs(self.continuity(x)) / np.abs(W[j, 2]) ** 4) / self.scale)
+
+    def length(self, x):
+        return float(_arc_lengths(self.coefficients(x)[0]).sum())
+
+    def length_jac(self, x):
+        W, dw1 = self.coefficients(x)
+        return self.layout.real_gradient(_fold(_length_gradient(W), dw1).reshape(1, -1))[0]
+
+    def continuity(self, x):
+        W, _ = self.coefficients(x)
+        j = np.array(self.smooth_joints, dtype=int)
+        return np.imag(np.conj(W[j, 2]) * (W[j, 1] + W[j + 1, 1]))           # 3.4.6
+
+    def continuity_jac(self, x):
+        W, dw1 = self.coefficients(x)
+        g = np.zeros((len(self.smooth_joints), len(W), 3), dtype=complex)
+        for row, j in enumerate(self.smooth_joints):
+            g[row, j, 2] = -1j * (W[j, 1] + W[j + 1, 1])
+            g[row, j, 1] += 1j * W[j, 2]
+            g[row, j + 1, 1] += 1j * W[j, 2]
+        return self.layout.real_gradient(_fold(g, dw1[None]))
+
+    def curvature(self, x):
+        """kappa sigma^2 - 2N >= 0 and kappa sigma^2 + 2N >= 0 at every sample of every leg (over kappa)."""
+        sigma2, numerator, _, _ = self._curvature_terms(self.coefficients(x)[0])
+        return np.concatenate([(self.kappa * sigma2 - 2 * numerator).ravel(),
+                               (self.kappa * sigma2 + 2 * numerator).ravel()]) / self.kappa
+
+    def curvature_jac(self, x):
+        W, dw1 = self.coefficients(x)
+        n_legs, samples = len(W), self.B.shape[0]
+        _, _, g_sigma2, g_numerator = self._curvature_terms(W)
+        blocks = []
+        for sign in (-1.0, 1.0):
+            g = np.zeros((n_legs, samples, n_legs, 2), dtype=complex)
+            for leg in range(n_legs):
+                g[leg, :, leg, :] = _fold(self.kappa * g_sigma2[leg] + sign * 2 * g_numerator[leg], dw1[leg][None])
+            blocks.append(self.layout.real_gradient(g.reshape(n_legs * samples, -1)))
+        return np.vstack(blocks) / self.kappa
+
+    def _curvature_terms(self, W):
+        w = W @ self.B.T                 # (legs, samples)
+        dw = W @ self.dB.T
+        sigma = np.abs(w) ** 2
+        numerator = np.imag(np.conj(w) * dw)
+        g_sigma2 = 4 * sigma[..., None] * self.B[None] * w[..., None]                      # d(sigma^2)
+        g_numerator = -1j * (self.B[None] * dw[..., None] - self.dB[None] * w[..., None])   # d(Im(conj(w) w'))
+        return sigma ** 2, numerator, g_sigma2, g_numerator
+
+    def curvature_constraint(self) -> dict:
+        return {"type": "ineq", "fun": self.curvature, "jac": self.curvature_jac}
+
+    def _hermite_start(self) -> tuple[np.ndarray, np.ndarray]:
+        """Hermite interpolants through the points with chord-based tangents, folded into the variables; the
+        square-root branch of each leg's w1 is taken from them."""
+        W = _hermite_start(self.problem, self.scale)
+        C = self.layout.C
+        target = W[:, [0, 2]].ravel()
+        x0 = np.linalg.lstsq(np.vstack([C.real, C.imag]), np.concatenate([target.real, target.imag]), rcond=None)[0]
+        return x0, 4 * (W[:, 1] + 0.75 * (W[:, 0] + W[:, 2]))
+
+    def curves(self, x) -> list[PHQuintic]:
+        W = self.coefficients(x)[0] * math.sqrt(self.scale)
+        return [PHQuintic(self.problem.points[j], *W[j]) for j in range(self.problem.n_legs)]
+
+
+def _tangents(problem: RouteProblem) -> tuple[list[complex], list[complex]]:
+    """End derivatives (d0, d1) of every leg for the Hermite start: headings at start and goal, the mean of the
+    chord directions at interest points (shared by both legs), the chord directions at thermals."""
+    p = np.array(problem.points)
+    chords = np.diff(p)
+    length = np.maximum(np.abs(chords), 1e-9)
+    unit = chords / length
+    d0 = [complex(length[0] * problem.start_heading)]
+    d1 = []
+    for j in range(1, problem.n_legs):
+        if problem.smooth[j - 1]:
+            direction = unit[j - 1] + unit[j]
+            direction = direction / abs(direction) if abs(direction) > 1e-9 else unit[j]
+            shared = complex(math.sqrt(length[j - 1] * length[j]) * direction)
+            d1.append(shared)
+            d0.append(shared)
+        else:
+            d1.append(complex(chords[j - 1]))
+            d0.append(complex(chords[j]))
+    end = problem.goal_heading if problem.goal_heading is not None else unit[-1]
+    d1.append(complex(length[-1] * end))
+    return d0, d1
+
+
+def _hermite_start(problem: RouteProblem, scale: float) -> np.ndarray:
+    d0, d1 = _tangents(problem)
+    points = [z / scale for z in problem.points]
+    W = []
+    for j in range(problem.n_legs):
+        curve = hermite(points[j], d0[j] / scale, points[j + 1], d1[j] / scale)
+        w = np.array([curve.w0, curve.w1, curve.w2])
+        if j > 0 and problem.smooth[j - 1] and abs(w[0] + W[-1][2]) < abs(w[0] - W[-1][2]):
+            w = -w                           # same curve; matches the sign of the shared coefficient
+        W.append(w)
+    return np.array(W)
+
+
+def _violations(problem: RouteProblem, curves: list[PHQuintic]) -> list[tuple[float, list[Violation]]]:
+    """Certified max |kappa| and the violated constraints of every leg."""
+    limit = problem.kappa_max
+    out = []
+    for j, curve in enumerate(curves):
+        found = []
+        _, upper = curvature_bound(curve, kappa_max=limit)
+        if upper > limit * (1 + 1e-9):
+            found.append(Violation("curvature", upper, limit))
+        miss = abs(complex(curve.control_points()[-1]) - problem.points[j + 1])
+        if miss > END_POINT_TOL_M:
+            found.append(Violation("end_point", miss, END_POINT_TOL_M))
+        if j + 1 < len(curves) and problem.smooth[j]:
+            jump = abs(float(curve.curvature(1.0)[0]) - float(curves[j + 1].curvature(0.0)[0]))
+            if jump > CONTINUITY_TOL * limit:
+                found.append(Violation("curvature_continuity", jump, CONTINUITY_TOL * limit))
+        out.append((upper, found))
+    return out
+
+
+def _solve(program: _Program, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
+    """Least length under the sampled curvature bound, then a quadratic-penalty continuation that drives the
+    curvature jumps at interest points (3.4.6) to zero. (SLSQP with 3.4.6 as an equality from the start stalls in
+    poor local minima on the section 3.5 scenarios; the continuation reaches shorter routes in fewer iterations.)"""
+    options = {"maxiter": 400, "ftol": 1e-12}
+    result = minimize(program.length, x0, jac=program.length_jac, constraints=[program.curvature_constraint()],
+                      method="SLSQP", options=options)
+    x, iterations = result.x, int(result.nit)
+    for weight in PENALTY_WEIGHTS if program.smooth_joints else ():
+        if program.curvature_jump(x) <= CONTINUITY_TOL * program.problem.kappa_max:
+            break
+        value, gradient = program.penalised(weight)
+        result = minimize(value, x, jac=gradient, constraints=[program.curvature_constraint()], method="SLSQP",
+                          options=options)
+        iterations += int(result.nit)
+        if not _acceptable(program, result.x, program.length(x)):
+            break                             # a diverged stage: keep the last good point
+        x = result.x
+    return x, iterations, str(result.message)
+
+
+def _acceptable(program: _Program, x: np.ndarray, reference_length: float) -> bool:
+    """A continuation step is kept only if it respects the sampled bound and did not run away in length."""
+    length = program.length(x)
+    return bool(np.isfinite(length) and length <= 1.5 * reference_length and program.curvature(x).min() >= -1e-6)
+
+
+def optimise_route(problem: RouteProblem, glider_id: str = "") -> GliderRoute:
+    """Least-arc-length PH route of one glider (3.4.7 s.t. 3.4.2-3.4.6); see the module docstring."""
+    iterations, best = 0, None
+    for samples, margin in ATTEMPTS:
+        program = _Program(problem, samples, margin)
+        x, nit, message = _solve(program, program.x0 if best is None else best[0])
+        iterations += nit
+        curves = program.curves(x)
+        checked = _violations(problem, curves)
+        best = (x, curves, checked, message)
+        if not any(found for _, found in checked):
+            break
+    _, curves, checked, message = best
+    legs = tuple(Leg(problem.ids[j], problem.ids[j + 1], curve, abs(problem.points[j + 1] - problem.points[j]),
+                     upper, tuple(found)) for j, (curve, (upper, found)) in enumerate(zip(curves, checked)))
+    return GliderRoute(glider_id, legs, iterations, message)
+
+
+def route_problems(scenario, vsp_plan) -> list[RouteProblem]:
+    """The chain of points of every glider of a VSP plan (``planner.vsp.problem.VisitPlan``)."""
+    limit = kappa_max(scenario.planner.bank_limit_deg, scenario.planner.cruise_speed_mps)
+    waypoints, n_ip = scenario.waypoints, len(scenario.interest_points)
+    out = []
+    for glider, seq in zip(scenario.gliders, vsp_plan.sequences):
+        ids = (glider.id,) + tuple(waypoints[j].id for j in seq) + ("goal",)
+        points = (complex(*glider.start),) + tuple(complex(*waypoints[j].at) for j in seq) + (complex(*glider.goal),)
+        goal_heading = None if glider.goal_heading_deg is None else compass_to_complex(glider.goal_heading_deg)
+        out.append(RouteProblem(ids, points, tuple(j < n_ip for j in seq), compass_to_complex(glider.heading_deg),
+                                goal_heading, limit))
+    return out
+
+
+def plan_routes(scenario, vsp_plan) -> RoutePlan:
+    """EPP for every glider of a feasible VSP plan."""
+    started = time.perf_counter()
+    problems = route_problems(scenario, vsp_plan)
+    routes = tuple(optimise_route(p, g.id) for p, g in zip(problems, scenario.gliders))
+    return RoutePlan(routes, problems[0].kappa_max if problems else 0.0, time.perf_counter() - started)
