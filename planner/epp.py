@@ -34,8 +34,13 @@ from planner.ph.quintic import PHQuintic, curvature_bound, hermite
 G = 9.80665
 END_POINT_TOL_M = 0.01
 CONTINUITY_TOL = 1e-3            # curvature jump allowed at an interest point, relative to kappa_max
+#: least parametric speed allowed, as a fraction of the chord (the mean speed of a straight leg)
+SIGMA_MIN_FRACTION = 0.05
+#: box on the scaled variables (|w|^2 ~ 5 x scaled chord <= 5 for a straight leg): keeps SLSQP from running away
+VARIABLE_BOUND = 6.0
 PENALTY_WEIGHTS = (1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4, 1e5)
-ATTEMPTS = ((32, 0.01), (64, 0.03), (128, 0.08))    # (samples per leg, curvature margin) tried in turn
+#: (samples per leg, curvature margin) tried in turn, each from the Hermite start, until a route is certified
+ATTEMPTS = ((16, 0.01), (48, 0.03), (128, 0.08))
 
 
 def kappa_max(bank_limit_deg: float, cruise_speed_mps: float) -> float:
@@ -210,6 +215,7 @@ class _Program:
         self.scale = max(float(np.abs(np.diff(points)).max()), 1.0)
         self.chords = np.diff(points) / self.scale
         self.kappa = problem.kappa_max * self.scale * (1.0 - margin)
+        self.sigma_min = SIGMA_MIN_FRACTION * np.abs(self.chords)
         t = np.linspace(0.0, 1.0, samples)
         self.B, self.dB = bernstein.basis(2, t), bernstein.derivative_basis(2, t)
         self.smooth_joints = [j for j in range(problem.n_legs - 1) if problem.smooth[j]]
@@ -265,21 +271,24 @@ class _Program:
         return self.layout.real_gradient(_fold(g, dw1[None]))
 
     def curvature(self, x):
-        """kappa sigma^2 - 2N >= 0 and kappa sigma^2 + 2N >= 0 at every sample of every leg (over kappa)."""
+        """kappa sigma^2 - 2N >= 0 and kappa sigma^2 + 2N >= 0 at every sample of every leg (over kappa), and
+        sigma >= sigma_min: both sides of the first two vanish at a cusp (w = 0), which the third excludes."""
         sigma2, numerator, _, _ = self._curvature_terms(self.coefficients(x)[0])
         return np.concatenate([(self.kappa * sigma2 - 2 * numerator).ravel(),
-                               (self.kappa * sigma2 + 2 * numerator).ravel()]) / self.kappa
+                               (self.kappa * sigma2 + 2 * numerator).ravel(),
+                               self.kappa * (np.sqrt(sigma2) - self.sigma_min[:, None]).ravel()]) / self.kappa
 
     def curvature_jac(self, x):
         W, dw1 = self.coefficients(x)
         n_legs, samples = len(W), self.B.shape[0]
         _, _, g_sigma2, g_numerator = self._curvature_terms(W)
+        sigma = np.abs(W @ self.B.T)[..., None] ** 2
+        C = self.layout.C.reshape(n_legs, 2, -1)                 # each leg's rows of C: the Jacobian is blockwise
         blocks = []
-        for sign in (-1.0, 1.0):
-            g = np.zeros((n_legs, samples, n_legs, 2), dtype=complex)
-            for leg in range(n_legs):
-                g[leg, :, leg, :] = _fold(self.kappa * g_sigma2[leg] + sign * 2 * g_numerator[leg], dw1[leg][None])
-            blocks.append(self.layout.real_gradient(g.reshape(n_legs * samples, -1)))
+        for term in (self.kappa * g_sigma2 - 2 * g_numerator, self.kappa * g_sigma2 + 2 * g_numerator,
+                     self.kappa * g_sigma2 / (2 * sigma)):                     # d sigma = d(sigma^2) / 2 sigma
+            folded = _fold(term, dw1[:, None, :])                                  # (legs, samples, 2)
+            blocks.append(np.real(np.einsum("lsk,lkn->lsn", np.conj(folded), C)).reshape(n_legs * samples, -1))
         return np.vstack(blocks) / self.kappa
 
     def _curvature_terms(self, W):
@@ -313,8 +322,9 @@ def _tangents(problem: RouteProblem) -> tuple[list[complex], list[complex]]:
     chord directions at interest points (shared by both legs), the chord directions at thermals."""
     p = np.array(problem.points)
     chords = np.diff(p)
-    length = np.maximum(np.abs(chords), 1e-9)
-    unit = chords / length
+    unit = chords / np.maximum(np.abs(chords), 1e-9)
+    # a leg shorter than a half turn at the bound gets room to turn: tangents of at least pi / kappa_max
+    length = np.maximum(np.abs(chords), math.pi / problem.kappa_max)
     d0 = [complex(length[0] * problem.start_heading)]
     d1 = []
     for j in range(1, problem.n_legs):
@@ -370,15 +380,16 @@ def _solve(program: _Program, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
     curvature jumps at interest points (3.4.6) to zero. (SLSQP with 3.4.6 as an equality from the start stalls in
     poor local minima on the section 3.5 scenarios; the continuation reaches shorter routes in fewer iterations.)"""
     options = {"maxiter": 400, "ftol": 1e-12}
+    bounds = [(-VARIABLE_BOUND, VARIABLE_BOUND)] * program.layout.n
     result = minimize(program.length, x0, jac=program.length_jac, constraints=[program.curvature_constraint()],
-                      method="SLSQP", options=options)
+                      method="SLSQP", bounds=bounds, options=options)
     x, iterations = result.x, int(result.nit)
     for weight in PENALTY_WEIGHTS if program.smooth_joints else ():
         if program.curvature_jump(x) <= CONTINUITY_TOL * program.problem.kappa_max:
             break
         value, gradient = program.penalised(weight)
         result = minimize(value, x, jac=gradient, constraints=[program.curvature_constraint()], method="SLSQP",
-                          options=options)
+                          bounds=bounds, options=options)
         iterations += int(result.nit)
         if not _acceptable(program, result.x, program.length(x)):
             break                             # a diverged stage: keep the last good point
@@ -397,7 +408,7 @@ def optimise_route(problem: RouteProblem, glider_id: str = "") -> GliderRoute:
     iterations, best = 0, None
     for samples, margin in ATTEMPTS:
         program = _Program(problem, samples, margin)
-        x, nit, message = _solve(program, program.x0 if best is None else best[0])
+        x, nit, message = _solve(program, program.x0)
         iterations += nit
         curves = program.curves(x)
         checked = _violations(problem, curves)

@@ -5,8 +5,10 @@ Kept separate from the solvers so that they return plain result types and never 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
+from planner.epp import GliderRoute, Leg, RoutePlan
 from planner.scenario import Scenario
 from planner.vsp.problem import VisitPlan, VspProblem
 
@@ -54,14 +56,78 @@ def vsp_section(scenario: Scenario, plan: VisitPlan) -> dict:
     }
 
 
-def plan_document(scenario: Scenario, plan: VisitPlan, solver: str) -> dict:
-    return {"scenario": scenario.name, "solver": solver, "vsp": vsp_section(scenario, plan)}
+def _energy_check(scenario: Scenario, route: GliderRoute) -> tuple[bool, float]:
+    """Does the glider reach every point of its PH route within the energy there (same rule as VSP, with arc
+    length in place of straight-line distance)? Returns (feasible, margin at the goal in metres of range)."""
+    thermals = {t.id: t.energy_m for t in scenario.thermals}
+    budget, travelled, ok = scenario.glider(route.id).energy_m, 0.0, True
+    for leg in route.legs:
+        travelled += leg.arc_length_m
+        ok &= travelled <= budget
+        budget += thermals.get(leg.end_id, 0.0)
+    return ok, budget - travelled
+
+
+def _leg_entry(leg: Leg) -> dict:
+    return {
+        "from": leg.start_id, "to": leg.end_id,
+        "control_points": [[p.real, p.imag] for p in leg.curve.control_points()],
+        "arc_length_m": leg.arc_length_m,
+        "max_curvature": leg.max_curvature,
+        "straight_line_m": leg.straight_line_m,
+        "feasible": leg.feasible,
+        "violations": [{"constraint": v.constraint, "value": v.value, "limit": v.limit} for v in leg.violations],
+    }
+
+
+def epp_section(scenario: Scenario, routes: RoutePlan) -> dict:
+    """The ``epp`` section of plan.json: one leg per entry of each glider's VSP sequence."""
+    gliders = []
+    for route in routes.gliders:
+        energy_ok, margin = _energy_check(scenario, route)
+        gliders.append({"id": route.id, "arc_length_m": route.arc_length_m, "straight_line_m": route.straight_line_m,
+                        "feasible": route.feasible, "energy_feasible": energy_ok, "margin_m": margin,
+                        "legs": [_leg_entry(leg) for leg in route.legs]})
+    return {"gliders": gliders, "kappa_max": routes.kappa_max, "feasible": routes.feasible,
+            "stats": {"time_s": routes.time_s, "iterations": routes.iterations}}
+
+
+def plan_document(scenario: Scenario, plan: VisitPlan, solver: str, routes: RoutePlan | None = None) -> dict:
+    document = {"scenario": scenario.name, "solver": solver, "vsp": vsp_section(scenario, plan)}
+    if routes is not None:
+        document["epp"] = epp_section(scenario, routes)
+    return document
+
+
+def route_problems_in(document: dict) -> list[str]:
+    """One line per leg of the EPP section that violates a constraint (empty when every route is good)."""
+    lines = []
+    for glider in document.get("epp", {}).get("gliders", []):
+        for leg in glider["legs"]:
+            for v in leg["violations"]:
+                lines.append(f"glider {glider['id']} leg {leg['from']} -> {leg['to']}: {v['constraint']} "
+                             f"{float(v['value']):.6g} exceeds {v['limit']:.6g}")
+        if not glider["energy_feasible"]:
+            lines.append(f"glider {glider['id']}: PH route of {glider['arc_length_m']:.1f} m is beyond its energy "
+                         f"(short by {-glider['margin_m']:.1f} m of range)")
+    return lines
+
+
+def _finite_or_null(value):
+    """Strict JSON has no infinity: an unbounded value (a cusp's curvature, say) is written as null."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_or_null(v) for v in value]
+    return value
 
 
 def write_plan(document: dict, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+    path.write_text(json.dumps(_finite_or_null(document), indent=2, allow_nan=False) + "\n", encoding="utf-8")
     return path
 
 
@@ -75,4 +141,13 @@ def summary_lines(document: dict) -> list[str]:
                      f"{g['cost_m']:9.1f} m of {g['energy_m'] + g['thermal_energy_m']:9.1f} m "
                      f"(margin {g['margin_m']:.1f} m)")
     lines.append(f"  unvisited: {', '.join(vsp['unvisited']) or 'none'}   total {vsp['total_cost_m']:.1f} m")
+    if "epp" in document:
+        epp = document["epp"]
+        lines.append(f"paths (PH quintics, kappa_max {epp['kappa_max']:.4f} 1/m)  time {epp['stats']['time_s']:.3f} s"
+                     f"  iterations {epp['stats']['iterations']}")
+        for g in epp["gliders"]:
+            extra = 100.0 * (g["arc_length_m"] / g["straight_line_m"] - 1.0) if g["straight_line_m"] else 0.0
+            state = "ok" if g["feasible"] and g["energy_feasible"] else "INFEASIBLE"
+            lines.append(f"  {g['id']:>8}: planned {g['arc_length_m']:9.1f} m  straight-line {g['straight_line_m']:9.1f} m"
+                         f"  (+{extra:.2f} %)  margin {g['margin_m']:.1f} m  {state}")
     return lines

@@ -1,6 +1,7 @@
 """The ``soar`` command line.
 
-Exit status: 0 success, 2 bad input (one line naming file, field and value), 3 no feasible plan.
+Exit status: 0 success, 2 bad input (one line naming file, field and value), 3 no feasible plan (no joint
+visitation plan, or a PH route that breaks a constraint; the plan file is written in the second case).
 """
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from planner.plan import InfeasibleScenario, plan_document, summary_lines, write_plan
+from planner.epp import plan_routes
+from planner.plan import (InfeasibleScenario, explain_infeasible, plan_document, route_problems_in, summary_lines,
+                          write_plan)
 from planner.scenario import ScenarioError, load_scenario
 from planner.vsp import SOLVERS, plan_visits
 
@@ -19,12 +22,22 @@ EXIT_INFEASIBLE = 3
 def _plan(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     visit_plan = plan_visits(scenario, args.solver)
-    document = plan_document(scenario, visit_plan, args.solver)
+    if not visit_plan.feasible:
+        raise InfeasibleScenario(explain_infeasible(scenario))
+    routes = None if args.vsp_only else plan_routes(scenario, visit_plan)
+    document = plan_document(scenario, visit_plan, args.solver, routes)
     out = Path(args.output) if args.output else Path("out") / scenario.name / "plan.json"
     write_plan(document, out)
     print("\n".join(summary_lines(document)))
     print(f"wrote {out}")
-    return 0
+    if args.png:
+        from sim.pictures import draw_plan   # matplotlib only when a picture is asked for
+
+        print(f"wrote {draw_plan(scenario, document, args.png, control_polygons=args.control_polygons)}")
+    problems = route_problems_in(document)
+    for line in problems:
+        print(f"route infeasible: {line}", file=sys.stderr)
+    return EXIT_INFEASIBLE if problems else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -35,6 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--solver", choices=sorted(SOLVERS), default="auto", help="VSP solver (default: auto = dp)")
     plan.add_argument("-o", "--output", help="plan JSON path (default out/<scenario>/plan.json)")
     plan.add_argument("--vsp-only", action="store_true", help="stop after visitation sequence planning")
+    plan.add_argument("--png", help="draw the plan to this PNG file")
+    plan.add_argument("--control-polygons", action="store_true", help="draw the Bezier control polygons too")
     plan.set_defaults(run=_plan)
     return parser
 

@@ -160,7 +160,7 @@ def curvature_bound(curve: PHQuintic, kappa_max: float | None = None, rel_tol: f
 
     def piece(num, sig, a, b):
         low_sigma = sig.min()
-        upper = math.inf if low_sigma <= 0 else 2.0 * np.abs(num).max() / low_sigma ** 2
+        upper = math.inf if low_sigma <= 0 or low_sigma ** 2 == 0 else 2.0 * np.abs(num).max() / low_sigma ** 2
         return (-upper, a, b, num, sig)
 
     num0 = curve.curvature_numerator_coefficients()

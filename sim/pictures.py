@@ -1,0 +1,64 @@
+"""Pictures of plans, one function per picture, in the thesis's style: starts as circles, goals as crosses,
+thermals as diamonds, interest points as squares, one colour per glider."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from planner.ph import bernstein  # noqa: E402
+from planner.scenario import Scenario  # noqa: E402
+
+COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+
+def _straight_route(scenario: Scenario, vsp_glider: dict) -> np.ndarray:
+    places = {w.id: w.at for w in scenario.waypoints}
+    glider = scenario.glider(vsp_glider["id"])
+    return np.array([glider.start] + [places[i] for i in vsp_glider["sequence"][:-1]] + [glider.goal])
+
+
+def _draw_markers(ax, scenario: Scenario) -> None:
+    ip = np.array([p.at for p in scenario.interest_points]).reshape(-1, 2)
+    th = np.array([t.at for t in scenario.thermals]).reshape(-1, 2)
+    ax.scatter(ip[:, 0], ip[:, 1], marker="s", s=80, facecolors="none", edgecolors="tab:blue", label="interest point")
+    ax.scatter(th[:, 0], th[:, 1], marker="D", s=80, facecolors="none", edgecolors="tab:cyan", label="thermal")
+    for w in scenario.waypoints:
+        ax.annotate(w.id, w.at, textcoords="offset points", xytext=(6, 6), fontsize=8)
+
+
+def draw_plan(scenario: Scenario, document: dict, path: str | Path, control_polygons: bool = False) -> Path:
+    """Draw a plan document (plan.json): PH routes when it has an EPP section, straight legs otherwise."""
+    fig, ax = plt.subplots(figsize=(9, 7))
+    _draw_markers(ax, scenario)
+    routes = {g["id"]: g for g in document.get("epp", {}).get("gliders", [])}
+    t = np.linspace(0.0, 1.0, 200)
+    for k, vsp_glider in enumerate(document["vsp"]["gliders"]):
+        colour = COLOURS[k % len(COLOURS)]
+        glider = scenario.glider(vsp_glider["id"])
+        ax.scatter(*glider.start, marker="o", s=90, color=colour)
+        ax.scatter(*glider.goal, marker="x", s=90, color=colour)
+        ax.plot(*_straight_route(scenario, vsp_glider).T, ls=":", lw=0.8, color=colour)
+        for leg in routes.get(glider.id, {}).get("legs", []):
+            cp = np.array(leg["control_points"])
+            curve = bernstein.evaluate(cp, t)
+            ax.plot(curve[:, 0], curve[:, 1], color=colour, lw=1.6 if leg["feasible"] else 3.0,
+                    ls="-" if leg["feasible"] else "--")
+            if control_polygons:
+                ax.plot(cp[:, 0], cp[:, 1], "o--", ms=3, lw=0.6, color=colour, alpha=0.6)
+        ax.plot([], [], color=colour, label=f"{glider.id}")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("y north [m]")
+    ax.set_title(f"{document['scenario']}: {'PH routes' if routes else 'visitation sequences'}")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
