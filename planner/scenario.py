@@ -15,6 +15,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from planner.aircraft_data import polar_defaults
+
+DEFAULT_AIRCRAFT = "coopsoar-uav"
 DEFAULT_GLIDE_RATIO = 20.0
 DEFAULT_RESERVE_M = 30.0
 DEFAULT_BANK_LIMIT_DEG = 30.0
@@ -22,12 +25,14 @@ DEFAULT_CRUISE_SPEED_MPS = 12.0
 
 #: Allowed keys of each table. Sections of later stages are added here, in one place.
 SCHEMA: dict[str, set[str]] = {
-    "root": {"scenario", "planner", "glider", "interest_point", "thermal"},
+    "root": {"scenario", "planner", "glider", "interest_point", "thermal", "environment"},
     "scenario": {"name", "aircraft"},
     "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps"},
     "glider": {"id", "start", "heading_deg", "goal", "goal_heading_deg", "altitude_m", "energy_m"},
     "interest_point": {"id", "at"},
-    "thermal": {"id", "at", "gain_m", "energy_m"},
+    "thermal": {"id", "at", "gain_m", "energy_m", "model", "w_star_mps", "peak_mps", "zi_m", "radius_m"},
+    "environment": {"wind", "sink_mps", "area_m2"},
+    "wind": {"from_deg", "speed_mps"},
 }
 
 
@@ -88,7 +93,7 @@ class Scenario:
     interest_points: tuple[InterestPoint, ...]
     thermals: tuple[Thermal, ...]
     planner: PlannerSettings = field(default_factory=PlannerSettings)
-    aircraft: str = "coopsoar-uav"
+    aircraft: str = DEFAULT_AIRCRAFT
     path: str = "<memory>"
 
     @property
@@ -99,7 +104,7 @@ class Scenario:
         return next(g for g in self.gliders if g.id == glider_id)
 
 
-class _Table:
+class Table:
     """Typed reads from one TOML table, each failure a ScenarioError naming ``where.key``."""
 
     def __init__(self, path: Path, where: str, data: Any, schema_key: str):
@@ -168,7 +173,7 @@ def _tables(path: Path, doc: dict, key: str) -> list[dict]:
     return value
 
 
-def _unique_id(path: Path, table: _Table, seen: dict[str, str]) -> str:
+def _unique_id(path: Path, table: Table, seen: dict[str, str]) -> str:
     ident = table.text("id")
     if ident == "goal":
         table.fail("id", "'goal' is reserved for the glider's goal")
@@ -178,7 +183,7 @@ def _unique_id(path: Path, table: _Table, seen: dict[str, str]) -> str:
     return ident
 
 
-def _exactly_one(table: _Table, first: str, second: str) -> str:
+def _exactly_one(table: Table, first: str, second: str) -> str:
     present = [k for k in (first, second) if table.has(k)]
     if len(present) != 1:
         where = f"{table.where}.{first}" if table.where else first
@@ -187,17 +192,21 @@ def _exactly_one(table: _Table, first: str, second: str) -> str:
     return present[0]
 
 
-def _planner(path: Path, doc: dict) -> PlannerSettings:
-    t = _Table(path, "planner", doc.get("planner", {}), "planner")
+def _planner(path: Path, doc: dict, aircraft: str) -> PlannerSettings:
+    """[planner] settings; absent ones come from the aircraft's measured polar, else from the defaults."""
+    t = Table(path, "planner", doc.get("planner", {}), "planner")
+    polar = polar_defaults(aircraft)
     return PlannerSettings(
-        glide_ratio=t.number("glide_ratio", DEFAULT_GLIDE_RATIO, positive=True),
+        glide_ratio=t.number("glide_ratio", polar.get("glide_ratio", DEFAULT_GLIDE_RATIO), positive=True),
         reserve_m=t.number("reserve_m", DEFAULT_RESERVE_M, minimum=0.0),
-        bank_limit_deg=t.number("bank_limit_deg", DEFAULT_BANK_LIMIT_DEG, positive=True),
-        cruise_speed_mps=t.number("cruise_speed_mps", DEFAULT_CRUISE_SPEED_MPS, positive=True),
+        bank_limit_deg=t.number("bank_limit_deg", polar.get("bank_limit_deg", DEFAULT_BANK_LIMIT_DEG),
+                                positive=True),
+        cruise_speed_mps=t.number("cruise_speed_mps", polar.get("cruise_speed_mps", DEFAULT_CRUISE_SPEED_MPS),
+                                  positive=True),
     )
 
 
-def _glider(path: Path, t: _Table, ident: str, settings: PlannerSettings) -> Glider:
+def _glider(path: Path, t: Table, ident: str, settings: PlannerSettings) -> Glider:
     altitude = None
     if _exactly_one(t, "altitude_m", "energy_m") == "altitude_m":
         altitude = t.number("altitude_m")
@@ -211,7 +220,7 @@ def _glider(path: Path, t: _Table, ident: str, settings: PlannerSettings) -> Gli
                   goal_heading)
 
 
-def _thermal(t: _Table, ident: str, settings: PlannerSettings) -> Thermal:
+def _thermal(t: Table, ident: str, settings: PlannerSettings) -> Thermal:
     gain = None
     if _exactly_one(t, "gain_m", "energy_m") == "gain_m":
         gain = t.number("gain_m", minimum=0.0)
@@ -221,29 +230,37 @@ def _thermal(t: _Table, ident: str, settings: PlannerSettings) -> Thermal:
     return Thermal(ident, t.point("at"), energy, gain)
 
 
+def _check_environment_keys(path: Path, doc: dict) -> None:
+    """The physical sections are read by ``sim``; here only their keys are checked, so a typo fails early."""
+    env = Table(path, "environment", doc.get("environment", {}), "environment")
+    if env.has("wind"):
+        Table(path, "environment.wind", env.data["wind"], "wind")
+
+
 def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
     """Validate a parsed TOML document into a :class:`Scenario` (raises ScenarioError)."""
     path = Path(path)
-    _Table(path, "", doc, "root")
-    head = _Table(path, "scenario", doc.get("scenario", {}), "scenario")
+    Table(path, "", doc, "root")
+    head = Table(path, "scenario", doc.get("scenario", {}), "scenario")
     if "scenario" not in doc:
         raise ScenarioError(path, "scenario", None, "missing [scenario] table")
-    settings = _planner(path, doc)
+    aircraft = head.text("aircraft", DEFAULT_AIRCRAFT)
+    settings = _planner(path, doc, aircraft)
+    _check_environment_keys(path, doc)
     seen: dict[str, str] = {}
     gliders, ips, thermals = [], [], []
     for i, raw in enumerate(_tables(path, doc, "glider")):
-        t = _Table(path, f"glider[{i}]", raw, "glider")
+        t = Table(path, f"glider[{i}]", raw, "glider")
         gliders.append(_glider(path, t, _unique_id(path, t, seen), settings))
     if not gliders:
         raise ScenarioError(path, "glider", None, "at least one [[glider]] is needed")
     for i, raw in enumerate(_tables(path, doc, "interest_point")):
-        t = _Table(path, f"interest_point[{i}]", raw, "interest_point")
+        t = Table(path, f"interest_point[{i}]", raw, "interest_point")
         ips.append(InterestPoint(_unique_id(path, t, seen), t.point("at")))
     for i, raw in enumerate(_tables(path, doc, "thermal")):
-        t = _Table(path, f"thermal[{i}]", raw, "thermal")
+        t = Table(path, f"thermal[{i}]", raw, "thermal")
         thermals.append(_thermal(t, _unique_id(path, t, seen), settings))
-    return Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings,
-                    head.text("aircraft", "coopsoar-uav"), str(path))
+    return Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings, aircraft, str(path))
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -14,6 +14,7 @@ from planner.plan import (InfeasibleScenario, explain_infeasible, plan_document,
                           write_plan)
 from planner.scenario import ScenarioError, load_scenario
 from planner.vsp import SOLVERS, plan_visits
+from sim.aircraft import AircraftError
 
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
@@ -40,6 +41,35 @@ def _plan(args: argparse.Namespace) -> int:
     return EXIT_INFEASIBLE if problems else 0
 
 
+def _polar(args: argparse.Namespace) -> int:
+    from planner.aircraft_data import polar_file
+    from sim.aircraft import aircraft_dir
+    from sim.polar import draw_polar, measure_polar, write_polar
+
+    aircraft_dir(args.aircraft)                       # unknown aircraft: one-line error before any work
+    document = measure_polar(args.aircraft, args.bank_limit)
+    out = write_polar(document, args.output or polar_file(args.aircraft))
+    print(f"{args.aircraft}: best L/D {document['best_glide_ratio']:.2f} at {document['best_glide_speed_mps']:.2f} m/s, "
+          f"min sink {document['min_sink_mps']:.3f} m/s at {document['min_sink_speed_mps']:.2f} m/s")
+    for turn in document["turn"]:
+        print(f"  {turn['bank_deg']:4.0f} deg bank: {turn['speed_mps']:.2f} m/s, sink {turn['sink_mps']:.3f} m/s, "
+              f"radius {turn['radius_m']:.1f} m")
+    print(f"wrote {out}")
+    if args.png:
+        print(f"wrote {draw_polar(document, args.png)}")
+    return 0
+
+
+def _field(args: argparse.Namespace) -> int:
+    from sim.pictures import draw_field
+    from sim.thermals import ThermalField
+
+    scenario = load_scenario(args.scenario)
+    field = ThermalField.from_scenario(args.scenario)
+    print(f"wrote {draw_field(scenario, field, args.alt, args.png)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="soar", description="Plan and fly cooperative soaring missions.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -51,6 +81,17 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--png", help="draw the plan to this PNG file")
     plan.add_argument("--control-polygons", action="store_true", help="draw the Bezier control polygons too")
     plan.set_defaults(run=_plan)
+    polar = commands.add_parser("polar", help="measure an aircraft's glide polar by flying it in JSBSim")
+    polar.add_argument("aircraft", help="our model (aircraft/NAME) or one shipped with JSBSim, e.g. sgs126")
+    polar.add_argument("-o", "--output", help="polar TOML (default aircraft/NAME/polar.toml)")
+    polar.add_argument("--png", help="plot the polar to this PNG file")
+    polar.add_argument("--bank-limit", type=float, default=30.0, help="bank limit for planning, degrees")
+    polar.set_defaults(run=_polar)
+    field = commands.add_parser("field", help="draw a scenario's thermal updraft field at a height")
+    field.add_argument("scenario")
+    field.add_argument("--alt", type=float, required=True, help="height above ground, m")
+    field.add_argument("--png", required=True, help="PNG file to write")
+    field.set_defaults(run=_field)
     return parser
 
 
@@ -58,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except ScenarioError as exc:
+    except (ScenarioError, AircraftError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except InfeasibleScenario as exc:

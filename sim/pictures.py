@@ -16,6 +16,15 @@ from planner.scenario import Scenario  # noqa: E402
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
 
+def save(fig, path: str | Path) -> Path:
+    """Write a figure as PNG (creating its folder) and free it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
 def _straight_route(scenario: Scenario, vsp_glider: dict) -> np.ndarray:
     places = {w.id: w.at for w in scenario.waypoints}
     glider = scenario.glider(vsp_glider["id"])
@@ -57,8 +66,37 @@ def draw_plan(scenario: Scenario, document: dict, path: str | Path, control_poly
     ax.set_title(f"{document['scenario']}: {'PH routes' if routes else 'visitation sequences'}")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return save(fig, path)
+
+
+def draw_field(scenario: Scenario, field, height_m: float, path: str | Path) -> Path:
+    """Updraft map at one height (with the drifted thermal centres) and the radial profile of each thermal."""
+    places = np.array([w.at for w in scenario.waypoints] + [g.start for g in scenario.gliders]
+                      + [g.goal for g in scenario.gliders]).reshape(-1, 2)
+    lo, hi = places.min(axis=0) - 500.0, places.max(axis=0) + 500.0
+    xs, ys = np.linspace(lo[0], hi[0], 400), np.linspace(lo[1], hi[1], 400)
+    X, Y = np.meshgrid(xs, ys)
+    W = field.updraft(X, Y, np.full_like(X, height_m))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [1.3, 1]})
+    limit = max(float(np.abs(W).max()), 0.1)
+    image = a.pcolormesh(X, Y, W, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto")
+    fig.colorbar(image, ax=a, label="updraft [m/s]")
+    _draw_markers(a, scenario)
+    for t in field.thermals:
+        c = field.centre(t.id, height_m)
+        a.plot(*c, "k+", ms=10)
+    a.set_aspect("equal")
+    a.set_title(f"{scenario.name}: updraft at {height_m:.0f} m")
+    a.set_xlabel("x east [m]")
+    a.set_ylabel("y north [m]")
+    r = np.linspace(0.0, 400.0, 400)
+    for t in field.thermals:
+        c = field.centre(t.id, height_m)
+        b.plot(r, field.updraft(c[0] + r, np.full_like(r, c[1]), np.full_like(r, height_m)), label=t.id)
+    b.axhline(0.0, color="grey", lw=0.8)
+    b.set_xlabel("distance from centre [m]")
+    b.set_ylabel("updraft [m/s]")
+    b.set_title("radial profiles")
+    b.legend(fontsize=8)
+    b.grid(alpha=0.3)
+    return save(fig, path)

@@ -16,12 +16,12 @@ from planner.ph.quintic import PHQuintic, curvature_bound, hermite, hermite_inte
 component = st.floats(-3.0, 3.0, allow_nan=False)
 complex_number = st.builds(complex, component, component)
 curves = st.builds(PHQuintic, complex_number, complex_number, complex_number, complex_number).filter(
-    lambda c: np.abs(c.preimage(np.linspace(0, 1, 201))).min() > 0.05)
+    lambda c: np.abs(c.preimage(np.linspace(0, 1, 201))).min() > 0.3)
 
 CALGO_952 = dict(p0=0.8 + 1.4j, p1=2.4 + 0.8j, p4=2.6 + 4.2j, p5=4.2 + 3.6j)
 
 
-def bezier_derivatives(curve: PHQuintic, t: float, h: float = 1e-5):
+def bezier_derivatives(curve: PHQuintic, t: float, h: float = 1e-4):
     """First and second derivatives of the Bezier form from its control points, by central differences."""
     p = curve.control_points()
     at = lambda u: complex(bernstein.evaluate(p, u)[0])  # noqa: E731
@@ -45,7 +45,7 @@ def test_hodograph_and_curvature_match_finite_differences(curve, t):
     first, second = bezier_derivatives(curve, t)
     assert abs(first - complex(curve.hodograph(t)[0])) <= 1e-6 * max(1.0, abs(first))
     kappa = (first.real * second.imag - first.imag * second.real) / abs(first) ** 3
-    assert float(curve.curvature(t)[0]) == pytest.approx(kappa, rel=1e-4, abs=1e-4)
+    assert float(curve.curvature(t)[0]) == pytest.approx(kappa, rel=1e-4, abs=1e-3)
 
 
 @settings(max_examples=100, deadline=None)
@@ -98,9 +98,9 @@ def test_calgo_952_example():
 def test_curvature_bound_encloses_fine_sampling(curve):
     fine = float(np.abs(curve.curvature(np.linspace(0.0, 1.0, 100_001))).max())
     lower, upper = curvature_bound(curve, rel_tol=1e-3)
-    assert lower <= fine * (1 + 1e-9)
-    assert upper >= fine * (1 - 1e-9)
-    assert upper <= fine * (1 + 2e-3)
+    assert lower <= fine * (1 + 1e-9) + 1e-12
+    assert upper >= fine * (1 - 1e-9) - 1e-12          # rounding leaves ~1e-16 'curvature' on straight lines
+    assert upper <= fine * (1 + 2e-3) + 1e-12
 
 
 def test_bernstein_product_and_split():

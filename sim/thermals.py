@@ -1,0 +1,267 @@
+"""Thermal updraft field: Allen's model (NASA/TM-2006-214382), a Gaussian model (ArduPilot SITL style), drift
+with a uniform wind and an environmental sink.
+
+Allen 2006, with zbar = z / zi:
+  mean updraft  w_t = w* zbar^(1/3) (1 - 1.1 zbar),  outer radius r2 = max(10, 0.102 zbar^(1/3) (1 - 0.25 zbar) zi)
+  r1/r2 = 0.0011 r2 + 0.14 (r2 < 600 m) else 0.8,   peak w_c = 3 w_t (r2^3 - r2^2 r1) / (r2^3 - r1^3)
+  shape  1 / (1 + (k1 |r/r2 + k3|)^k2) + k4 r/r2  (k1..k4 from the 7-row table, by r1/r2; negative parts cut)
+  downdraft ring  (pi/6) sin(pi r/r2) for r1 < r < 2 r2, scaled by 2.5 (zbar - 0.5) for 0.5 < zbar < 0.9
+  environmental sink  w_e = -A_t w_t (1 - s_wd) / (A - A_t), blended outside the core by w (1 - w_e/w_c) + w_e
+  and zero above zi. The mean-updraft formula turns negative for zbar > 1/1.1; it is cut to zero there, so an
+  Allen thermal tops out at 0.91 zi. The table's fourth column is k4, as in Allen's own MATLAB listing: with it the profile falls to
+  zero near r = r2 as the paper's figure shows (the fifth column, some ports' k4, leaves a quarter of the peak there).
+Each point feels the thermal whose (drifted) centre is nearest, as in Allen's model. A thermal's centre drifts
+downwind with height at the wind speed over its core rise rate: centre(z) = at + wind * z / w_rise.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from planner.scenario import ScenarioError, Table
+
+#: Allen 2006 table 1: r1/r2 and (k1, k2, k3, k4) of the bell-shaped profile
+R1R2_SHAPE = np.array([0.14, 0.25, 0.36, 0.47, 0.58, 0.69, 0.80])
+K_SHAPE = np.array([
+    [1.5352, 2.5826, -0.0113, -0.1950],
+    [1.5265, 3.6054, -0.0176, -0.1265],
+    [1.4866, 4.8356, -0.0320, -0.0818],
+    [1.2042, 7.7904, 0.0848, -0.0445],
+    [0.8816, 13.9720, 0.3404, -0.0216],
+    [0.7067, 23.9940, 0.5689, -0.0099],
+    [0.6189, 42.7965, 0.7157, -0.0033],
+])
+SHAPE_BOUNDS = 0.5 * (R1R2_SHAPE[1:] + R1R2_SHAPE[:-1])     # r1/r2 at which the next table row applies
+DEFAULT_W_STAR = 2.0       # m/s, mid-range of Allen's monthly means
+DEFAULT_ZI = 1200.0        # m
+DEFAULT_PEAK = 3.0         # m/s, ArduPilot SITL range 2-5
+DEFAULT_RADIUS = 60.0      # m, ArduPilot SITL range 30-80
+FIELD_MARGIN_M = 1000.0    # the mass balance is kept over the scenario's bounding box grown by this much
+
+
+@dataclass(frozen=True)
+class ThermalSpec:
+    id: str
+    at: tuple[float, float]
+    model: str                 # "allen" or "gaussian"
+    strength_mps: float        # w* (allen) or peak W (gaussian)
+    size_m: float              # zi (allen) or radius R (gaussian)
+    top_m: float               # no updraft above this height
+
+
+def allen_scales(z: np.ndarray, w_star: float, zi: float):
+    """Height scaling of Allen's model: (below zi, mean updraft w_t, mean radius rbar, downdraft scale s_wd)."""
+    zbar = np.clip(np.asarray(z, dtype=float) / zi, 1e-9, None)
+    below = zbar < 1.0
+    zc = np.where(below, zbar, 0.5)
+    w_t = np.where(below, np.maximum(w_star * zc ** (1 / 3) * (1 - 1.1 * zc), 0.0), 0.0)
+    rbar = 0.102 * zc ** (1 / 3) * (1 - 0.25 * zc) * zi
+    s_wd = np.where((zc > 0.5) & (zc <= 0.9) & below, 2.5 * (zc - 0.5), 0.0)
+    return below, w_t, rbar, s_wd
+
+
+def allen_profile(r: np.ndarray, z: np.ndarray, w_star: float, zi: float):
+    """Allen's updraft (without environmental sink) at distance r from the centre and height z.
+
+    Returns (w, w_c, w_t, r2, s_wd) as arrays: the updraft, its peak, the mean updraft, the outer radius and the
+    downdraft scale (all zero above zi)."""
+    below, w_t, rbar, s_wd = allen_scales(z, w_star, zi)
+    r2 = np.maximum(10.0, rbar)
+    r1 = inner_radius(r2)
+    w_c = 3 * w_t * (r2 ** 3 - r2 ** 2 * r1) / (r2 ** 3 - r1 ** 3)
+    row = np.clip(np.searchsorted(SHAPE_BOUNDS, r1 / r2), 0, len(R1R2_SHAPE) - 1)
+    k1, k2, k3, k4 = K_SHAPE[row].T
+    x = r / r2
+    shape = np.maximum(1.0 / (1.0 + (k1 * np.abs(x + k3)) ** k2) + k4 * x, 0.0)
+    ring = np.where((r > r1) & (x < 2.0), (math.pi / 6) * np.sin(math.pi * x), 0.0)
+    downdraft = np.minimum(s_wd * ring, 0.0)
+    w = np.where(below, shape * w_c + downdraft * w_t, 0.0)
+    return w, w_c, w_t, r2, s_wd
+
+
+def inner_radius(r2: np.ndarray) -> np.ndarray:
+    """r1 of Allen's rotated trapezoid: r1/r2 = 0.0011 r2 + 0.14 below r2 = 600 m, else 0.8."""
+    return np.where(r2 < 600.0, 0.0011 * r2 + 0.14, 0.8) * r2
+
+
+def gaussian_profile(r: np.ndarray, z: np.ndarray, peak: float, radius: float, top: float) -> np.ndarray:
+    return np.where(z < top, peak * np.exp(-(r / radius) ** 2), 0.0)
+
+
+class ThermalField:
+    """Several thermals, an optional uniform wind (thermals drift downwind with height) and environmental sink.
+
+    ``updraft(x, y, z)`` is vectorised over numpy arrays (metres, local x east / y north, z above ground) and gives
+    m/s, positive up."""
+
+    def __init__(self, thermals: list[ThermalSpec], wind_mps: tuple[float, float] = (0.0, 0.0),
+                 sink_mps: float = 0.0, area_m2: float | None = None):
+        self.thermals = list(thermals)
+        self.wind = np.array(wind_mps, dtype=float)
+        self.sink_mps = float(sink_mps)
+        self.area_m2 = area_m2
+        self._index = {t.id: k for k, t in enumerate(self.thermals)}
+        self._tabulate_environment_sink()
+
+    # --- geometry ------------------------------------------------------------------------------------
+    def rise_rate(self, thermal: ThermalSpec) -> float:
+        """Speed at which the thermal's air rises, setting how far it leans downwind."""
+        return thermal.strength_mps
+
+    def centre(self, thermal_id: str, z) -> np.ndarray:
+        """Drifted centre (x, y) of a thermal at height z (vectorised over z: shape (..., 2))."""
+        t = self.thermals[self._index[thermal_id]]
+        z = np.asarray(z, dtype=float)
+        return np.asarray(t.at) + (z / self.rise_rate(t))[..., None] * self.wind
+
+    # --- updraft -------------------------------------------------------------------------------------
+    def updraft(self, x, y, z) -> np.ndarray:
+        x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
+        if not self.thermals:
+            return np.full(x.shape, -self.sink_mps)
+        distances = np.stack([np.hypot(x - c[..., 0], y - c[..., 1])
+                              for c in (self.centre(t.id, z) for t in self.thermals)])
+        nearest = np.argmin(distances, axis=0)
+        r = np.take_along_axis(distances, nearest[None], axis=0)[0]
+        w = np.zeros(x.shape)
+        for k, t in enumerate(self.thermals):
+            mine = nearest == k
+            if mine.any():
+                w[mine] = self._one(t, r[mine], z[mine])
+        return w - self.sink_mps
+
+    def _one(self, t: ThermalSpec, r: np.ndarray, z: np.ndarray) -> np.ndarray:
+        if t.model == "gaussian":
+            return gaussian_profile(r, z, t.strength_mps, t.size_m, t.top_m)
+        w, w_c, _, r2, _ = allen_profile(r, z, t.strength_mps, t.size_m)
+        w_e = self.allen_environment_sink(z)
+        outside = r > inner_radius(r2)
+        safe = np.where(w_c > 0, w_c, 1.0)
+        return np.where(outside & (w_c > 0), w * (1 - w_e / safe) + w_e, w)
+
+    def allen_environment_sink(self, z) -> np.ndarray:
+        """Allen's environmental sink at height z (m/s, <= 0): the mass the Allen updrafts lift comes down
+        uniformly over the rest of the field's area. Tabulated every metre of height at construction and
+        interpolated, so that the fast one-point path costs no numpy call."""
+        return np.interp(np.asarray(z, dtype=float), self._sink_heights, self._sink_values)
+
+    def _tabulate_environment_sink(self) -> None:
+        allen = [t for t in self.thermals if t.model == "allen"]
+        top = max((t.size_m for t in allen), default=0.0)
+        z = np.arange(0.0, top + 2.0, 1.0)
+        lifted, covered = np.zeros(z.shape), np.zeros(z.shape)
+        for t in allen if self.area_m2 else ():
+            below, w_t, rbar, s_wd = allen_scales(z, t.strength_mps, t.size_m)
+            area = math.pi * rbar ** 2
+            lifted += area * w_t * (1 - s_wd)
+            covered += np.where(below, area, 0.0)
+        sink = np.minimum(-lifted / np.maximum((self.area_m2 or 1.0) - covered, 1.0), 0.0)
+        self._sink_heights, self._sink_values = z, sink
+        self._sink_list = sink.tolist()
+
+    def _environment_sink_at(self, z: float) -> float:
+        """``allen_environment_sink`` for one height, by the same linear interpolation in plain floats."""
+        table = self._sink_list
+        if z <= 0.0:
+            return table[0]
+        i = int(z)
+        if i + 1 >= len(table):
+            return table[-1]
+        return table[i] + (z - i) * (table[i + 1] - table[i])
+
+    # --- one point, fast -----------------------------------------------------------------------------
+    def updraft_at(self, x: float, y: float, z: float) -> float:
+        """``updraft`` at one point in plain float arithmetic: the flight loop calls it every step, where numpy's
+        per-call overhead (~150 us for three thermals) would cost more than JSBSim itself. Tested equal to
+        ``updraft`` on random points of every model."""
+        best, nearest = math.inf, None
+        for t in self.thermals:
+            lean = z / self.rise_rate(t)
+            r = math.hypot(x - t.at[0] - lean * self.wind[0], y - t.at[1] - lean * self.wind[1])
+            if r < best:
+                best, nearest = r, t
+        if nearest is None:
+            return -self.sink_mps
+        if nearest.model == "gaussian":
+            w = nearest.strength_mps * math.exp(-(best / nearest.size_m) ** 2) if z < nearest.top_m else 0.0
+        else:
+            w = self._allen_at(nearest, best, z)
+        return w - self.sink_mps
+
+    def _allen_at(self, t: ThermalSpec, r: float, z: float) -> float:
+        zbar = max(z / t.size_m, 1e-9)
+        if zbar >= 1.0:
+            return 0.0
+        w_t = max(t.strength_mps * zbar ** (1 / 3) * (1 - 1.1 * zbar), 0.0)
+        r2 = max(10.0, 0.102 * zbar ** (1 / 3) * (1 - 0.25 * zbar) * t.size_m)
+        r1 = (0.0011 * r2 + 0.14 if r2 < 600.0 else 0.8) * r2
+        w_c = 3 * w_t * (r2 ** 3 - r2 ** 2 * r1) / (r2 ** 3 - r1 ** 3)
+        k1, k2, k3, k4 = K_SHAPE[min(int(np.searchsorted(SHAPE_BOUNDS, r1 / r2)), len(R1R2_SHAPE) - 1)]
+        x = r / r2
+        w = max(1.0 / (1.0 + (k1 * abs(x + k3)) ** k2) + k4 * x, 0.0) * w_c
+        if r > r1 and x < 2.0 and 0.5 < zbar <= 0.9:
+            w += min(2.5 * (zbar - 0.5) * (math.pi / 6) * math.sin(math.pi * x), 0.0) * w_t
+        if r > r1 and w_c > 0:
+            w_e = self._environment_sink_at(z)
+            w = w * (1 - w_e / w_c) + w_e
+        return w
+
+    # --- construction --------------------------------------------------------------------------------
+    @classmethod
+    def from_scenario(cls, path: str | Path) -> "ThermalField":
+        """The field of a scenario file (validated: a bad value raises ScenarioError naming file and field)."""
+        path = Path(path)
+        try:
+            doc = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise ScenarioError(path, "file", str(path), f"cannot be read ({exc})") from None
+        specs = [_thermal_spec(path, i, raw) for i, raw in enumerate(doc.get("thermal", []))]
+        env = Table(path, "environment", doc.get("environment", {}), "environment")
+        wind = (0.0, 0.0)
+        if env.has("wind"):
+            w = Table(path, "environment.wind", env.data["wind"], "wind")
+            wind = wind_vector(w.number("from_deg"), w.number("speed_mps", minimum=0.0))
+        points = [t.at for t in specs] + [tuple(g.get("start", (0, 0))) for g in doc.get("glider", [])]
+        points += [tuple(g.get("goal", (0, 0))) for g in doc.get("glider", [])]
+        area = env.number("area_m2", default=_bounding_area(points), positive=True)
+        return cls(specs, wind, env.number("sink_mps", default=0.0, minimum=0.0), area)
+
+
+def wind_vector(from_deg: float, speed_mps: float) -> tuple[float, float]:
+    """(east, north) velocity of a wind blowing *from* a compass direction."""
+    a = math.radians(from_deg)
+    return (-speed_mps * math.sin(a), -speed_mps * math.cos(a))
+
+
+def _bounding_area(points) -> float:
+    pts = np.array(points, dtype=float).reshape(-1, 2)
+    span = pts.max(axis=0) - pts.min(axis=0) + 2 * FIELD_MARGIN_M if len(pts) else np.array([2e3, 2e3])
+    return float(span[0] * span[1])
+
+
+def _thermal_spec(path: Path, index: int, raw: dict) -> ThermalSpec:
+    t = Table(path, f"thermal[{index}]", raw, "thermal")
+    model = t.text("model", "allen")
+    if model not in ("allen", "gaussian"):
+        t.fail("model", "must be 'allen' or 'gaussian'")
+    gain = t.optional_number("gain_m", minimum=0.0)
+    if model == "allen":
+        for key in ("peak_mps", "radius_m"):
+            if t.has(key):
+                t.fail(key, "belongs to the gaussian model (allen takes w_star_mps and zi_m)")
+        strength = t.number("w_star_mps", DEFAULT_W_STAR, positive=True)
+        size = top = t.number("zi_m", DEFAULT_ZI, positive=True)
+    else:
+        for key in ("w_star_mps",):
+            if t.has(key):
+                t.fail(key, "belongs to the allen model (gaussian takes peak_mps and radius_m)")
+        strength = t.number("peak_mps", DEFAULT_PEAK, positive=True)
+        size = t.number("radius_m", DEFAULT_RADIUS, positive=True)
+        top = t.number("zi_m", math.inf, positive=True)
+    if gain is not None and gain >= top:
+        t.fail("gain_m", f"must be below the thermal's top zi_m = {top:g} m")
+    return ThermalSpec(t.text("id"), t.point("at"), model, strength, size, top)
