@@ -151,3 +151,25 @@ def summary_lines(document: dict) -> list[str]:
             lines.append(f"  {g['id']:>8}: planned {g['arc_length_m']:9.1f} m  straight-line {g['straight_line_m']:9.1f} m"
                          f"  (+{extra:.2f} %)  margin {g['margin_m']:.1f} m  {state}")
     return lines
+
+
+def load_plan(path: str | Path, scenario: Scenario) -> dict:
+    """Read a plan.json for a scenario, checking that it names only the scenario's gliders and waypoints."""
+    from planner.scenario import ScenarioError
+
+    path = Path(path)
+    try:
+        document = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ScenarioError(path, "file", str(path), f"not a readable plan ({exc})") from None
+    if "epp" not in document:
+        raise ScenarioError(path, "epp", None, "the plan has no paths (planned with --vsp-only?)")
+    known = {w.id for w in scenario.waypoints} | {"goal"}
+    gliders = {g.id for g in scenario.gliders}
+    for k, glider in enumerate(document["vsp"]["gliders"]):
+        if glider["id"] not in gliders:
+            raise ScenarioError(path, f"vsp.gliders[{k}].id", glider["id"], "unknown glider id")
+        for step in glider["sequence"]:
+            if step not in known:
+                raise ScenarioError(path, f"vsp.gliders[{k}].sequence", step, "unknown waypoint id")
+    return document

@@ -26,7 +26,8 @@ DEFAULT_CRUISE_SPEED_MPS = 12.0
 #: Allowed keys of each table. Sections of later stages are added here, in one place.
 SCHEMA: dict[str, set[str]] = {
     "root": {"scenario", "planner", "glider", "interest_point", "thermal", "environment"},
-    "scenario": {"name", "aircraft"},
+    "scenario": {"name", "aircraft", "origin"},
+    "origin": {"lat", "lon"},
     "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps"},
     "glider": {"id", "start", "heading_deg", "goal", "goal_heading_deg", "altitude_m", "energy_m"},
     "interest_point": {"id", "at"},
@@ -95,6 +96,7 @@ class Scenario:
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     aircraft: str = DEFAULT_AIRCRAFT
     path: str = "<memory>"
+    origin: tuple[float, float] | None = None      # (lat, lon) of the local frame's origin, for the harness
 
     @property
     def waypoints(self) -> tuple[InterestPoint | Thermal, ...]:
@@ -230,6 +232,18 @@ def _thermal(t: Table, ident: str, settings: PlannerSettings) -> Thermal:
     return Thermal(ident, t.point("at"), energy, gain)
 
 
+def _origin(path: Path, head: Table) -> tuple[float, float] | None:
+    if not head.has("origin"):
+        return None
+    t = Table(path, "scenario.origin", head.data["origin"], "origin")
+    lat, lon = t.number("lat"), t.number("lon")
+    if abs(lat) > 90:
+        t.fail("lat", "must be within [-90, 90] degrees")
+    if abs(lon) > 180:
+        t.fail("lon", "must be within [-180, 180] degrees")
+    return (lat, lon)
+
+
 def _check_environment_keys(path: Path, doc: dict) -> None:
     """The physical sections are read by ``sim``; here only their keys are checked, so a typo fails early."""
     env = Table(path, "environment", doc.get("environment", {}), "environment")
@@ -260,7 +274,8 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
     for i, raw in enumerate(_tables(path, doc, "thermal")):
         t = Table(path, f"thermal[{i}]", raw, "thermal")
         thermals.append(_thermal(t, _unique_id(path, t, seen), settings))
-    return Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings, aircraft, str(path))
+    return Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings, aircraft, str(path),
+                    _origin(path, head))
 
 
 def load_scenario(path: str | Path) -> Scenario:

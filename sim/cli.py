@@ -1,7 +1,8 @@
 """The ``soar`` command line.
 
 Exit status: 0 success, 2 bad input (one line naming file, field and value), 3 no feasible plan (no joint
-visitation plan, or a PH route that breaks a constraint; the plan file is written in the second case).
+visitation plan, or a PH route that breaks a constraint; the plan file is written in the second case),
+4 a flight that did not reach its goal (``soar fly``; every file is written all the same).
 """
 from __future__ import annotations
 
@@ -10,23 +11,28 @@ import sys
 from pathlib import Path
 
 from planner.epp import plan_routes
-from planner.plan import (InfeasibleScenario, explain_infeasible, plan_document, route_problems_in, summary_lines,
-                          write_plan)
+from planner.plan import (InfeasibleScenario, explain_infeasible, load_plan, plan_document, route_problems_in,
+                          summary_lines, write_plan)
 from planner.scenario import ScenarioError, load_scenario
 from planner.vsp import SOLVERS, plan_visits
 from sim.aircraft import AircraftError
 
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
+EXIT_FLIGHT_FAILED = 4
+
+
+def _make_plan(scenario, solver: str, vsp_only: bool = False) -> dict:
+    visit_plan = plan_visits(scenario, solver)
+    if not visit_plan.feasible:
+        raise InfeasibleScenario(explain_infeasible(scenario))
+    routes = None if vsp_only else plan_routes(scenario, visit_plan)
+    return plan_document(scenario, visit_plan, solver, routes)
 
 
 def _plan(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    visit_plan = plan_visits(scenario, args.solver)
-    if not visit_plan.feasible:
-        raise InfeasibleScenario(explain_infeasible(scenario))
-    routes = None if args.vsp_only else plan_routes(scenario, visit_plan)
-    document = plan_document(scenario, visit_plan, args.solver, routes)
+    document = _make_plan(scenario, args.solver, args.vsp_only)
     out = Path(args.output) if args.output else Path("out") / scenario.name / "plan.json"
     write_plan(document, out)
     print("\n".join(summary_lines(document)))
@@ -39,6 +45,29 @@ def _plan(args: argparse.Namespace) -> int:
     for line in problems:
         print(f"route infeasible: {line}", file=sys.stderr)
     return EXIT_INFEASIBLE if problems else 0
+
+
+def _fly(args: argparse.Namespace) -> int:
+    from sim.flight import fly_plan
+    from sim.summary import mission_summary, summary_table, write_summary
+    from sim.thermals import ThermalField
+    from sim.tracks import write_tracks
+
+    scenario = load_scenario(args.scenario)
+    air = ThermalField.from_scenario(args.scenario)
+    document = load_plan(args.plan, scenario) if args.plan else _make_plan(scenario, "auto")
+    problems = route_problems_in(document)
+    if problems:
+        raise InfeasibleScenario("the plan's routes break constraints: " + "; ".join(problems))
+    out = Path(args.output) if args.output else Path("out") / scenario.name
+    write_plan(document, out / "plan.json")
+    flights = fly_plan(scenario, document, air)
+    summary = mission_summary(scenario, document, flights, args.seed)
+    write_summary(summary, out / "summary.json")
+    write_tracks(flights, out / "tracks.npz")
+    print("\n".join(summary_table(summary)))
+    print(f"wrote {out / 'summary.json'}")
+    return 0 if all(f.outcome == "goal" for f in flights) else EXIT_FLIGHT_FAILED
 
 
 def _polar(args: argparse.Namespace) -> int:
@@ -81,6 +110,12 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--png", help="draw the plan to this PNG file")
     plan.add_argument("--control-polygons", action="store_true", help="draw the Bezier control polygons too")
     plan.set_defaults(run=_plan)
+    fly = commands.add_parser("fly", help="plan (or take --plan) and fly every glider in JSBSim")
+    fly.add_argument("scenario")
+    fly.add_argument("-o", "--output", help="output folder (default out/<scenario>)")
+    fly.add_argument("--seed", type=int, default=0, help="recorded with the run (the flight is deterministic)")
+    fly.add_argument("--plan", help="fly this plan.json instead of planning")
+    fly.set_defaults(run=_fly)
     polar = commands.add_parser("polar", help="measure an aircraft's glide polar by flying it in JSBSim")
     polar.add_argument("aircraft", help="our model (aircraft/NAME) or one shipped with JSBSim, e.g. sgs126")
     polar.add_argument("-o", "--output", help="polar TOML (default aircraft/NAME/polar.toml)")

@@ -34,6 +34,7 @@ class InnerGains:
     bank_integral_limit: float      # aileron held by the integrator (sgs126 needs ~0.55 in turns)
     slip_kp_per_rad: float          # rudder per rad of sideslip
     slip_ki_per_rad_s: float
+    aileron_rudder_mix: float       # rudder per unit aileron (negative: counters the ailerons' adverse yaw)
     speed_kp_rad_per_mps: float     # pitch command per m/s of airspeed error (outer, slow)
     speed_ki_rad_per_m: float
     pitch_kp_per_rad: float         # elevator per rad of pitch error (inner)
@@ -41,12 +42,15 @@ class InnerGains:
 
 
 INNER_GAINS = {
-    # tuned on a 3 kg, 60 deg/s-rolling airframe: crisp bank, speed held within 0.1 m/s in 45 deg turns
-    "coopsoar-uav": InnerGains(2.0, 0.8, 0.25, 0.5, 2.0, 1.0, 0.03, 0.01, 1.5, 0.3),
-    # sgs126 rolls at ~7 deg/s and is heavy: a soft speed loop, an integral bank hold with room for the opposite
-    # aileron it holds in turns, and a stiff sideslip PI because its rudder is weak (with the ArduPilot-like 2/1
+    # tuned on a 3 kg, 60 deg/s-rolling airframe: crisp bank, speed held within 0.1 m/s in 45 deg turns; the
+    # stiff slip loop and the aileron-rudder mix keep sideslip under 1.5 deg through +-30 deg bank reversals
+    # (8.5 deg with a 2/1 slip PI and no mix)
+    "coopsoar-uav": InnerGains(2.0, 0.8, 0.25, 0.5, 20.0, 10.0, -0.4, 0.03, 0.01, 1.5, 0.3),
+    # sgs126 rolls at ~7 deg/s and is heavy: a stiff, strongly rate-damped bank hold (with 2.5/1.0/0.6 it overshot
+    # a 20 deg step to 31 deg and the path follower limit-cycled at +-45 m), a soft speed loop, and a stiff
+    # sideslip PI because its rudder is weak (with the ArduPilot-like 2/1
     # gains it kept 2 deg of slip in 45 deg turns, which widened them by 12 %)
-    "sgs126": InnerGains(2.5, 1.0, 0.6, 0.7, 10.0, 8.0, 0.02, 0.003, 2.0, 1.0),
+    "sgs126": InnerGains(8.0, 0.3, 4.0, 0.7, 10.0, 8.0, -0.2, 0.02, 0.003, 2.0, 1.0),
 }
 
 
@@ -63,6 +67,7 @@ class InnerLoops:
         g = gains
         self.bank = Pid(g.bank_kp_per_rad, g.bank_ki_per_rad_s, g.bank_kd_per_rad_s, g.bank_integral_limit)
         self.slip = Pid(g.slip_kp_per_rad, g.slip_ki_per_rad_s, 0.0, 1.0)
+        self.mix = g.aileron_rudder_mix
         self.speed = Pid(g.speed_kp_rad_per_mps, g.speed_ki_rad_per_m, 0.0, 0.3)
         self.pitch = Pid(g.pitch_kp_per_rad, 0.0, g.pitch_kd_per_rad_s, 0.0)
         self.elevator_trim, self.pitch_trim = elevator_trim, pitch_trim_rad
@@ -81,7 +86,7 @@ class InnerLoops:
         speed = fdm["velocities/vtrue-fps"] * FPS
         theta, thetadot = fdm["attitude/theta-rad"], fdm["velocities/thetadot-rad_sec"]
         aileron = _clip(self.bank.step(bank_cmd_rad - phi, p, dt))
-        rudder = _clip(-self.slip.step(beta, 0.0, dt))
+        rudder = _clip(-self.slip.step(beta, 0.0, dt) + self.mix * aileron)
         # too slow -> lower the pitch command; nose above the command or rising -> push (+elevator)
         pitch_cmd = self.pitch_trim - self.speed.step(airspeed_cmd_mps - speed, 0.0, dt)
         elevator = _clip(self.elevator_trim + self.pitch.step(theta - pitch_cmd, -thetadot, dt))

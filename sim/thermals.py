@@ -118,6 +118,12 @@ class ThermalField:
         z = np.asarray(z, dtype=float)
         return np.asarray(t.at) + (z / self.rise_rate(t))[..., None] * self.wind
 
+    def centre_at(self, thermal_id: str, z: float) -> complex:
+        """``centre`` for one height, as a complex x + iy (the flight loop's fast path)."""
+        t = self.thermals[self._index[thermal_id]]
+        lean = z / self.rise_rate(t)
+        return complex(t.at[0] + lean * self.wind[0], t.at[1] + lean * self.wind[1])
+
     # --- updraft -------------------------------------------------------------------------------------
     def updraft(self, x, y, z) -> np.ndarray:
         x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))

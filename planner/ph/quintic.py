@@ -22,6 +22,16 @@ class PHQuintic:
     w1: complex
     w2: complex
 
+    @classmethod
+    def from_control_points(cls, points) -> "PHQuintic":
+        """Recover (p0, w0, w1, w2) from the six control points of a PH quintic (as stored in plan.json):
+        5 (p1 - p0) = w0^2, 5 (p2 - p1) = w0 w1, 5 (p4 - p3) = w1 w2."""
+        p = [complex(*q) if not isinstance(q, complex) else q for q in points]
+        w0 = cmath.sqrt(5 * (p[1] - p[0]))
+        w1 = 5 * (p[2] - p[1]) / w0
+        w2 = 5 * (p[4] - p[3]) / w1 if abs(w1) > 1e-12 else cmath.sqrt(5 * (p[5] - p[4]))
+        return cls(p[0], w0, w1, w2)
+
     @property
     def w(self) -> np.ndarray:
         return np.array([self.w0, self.w1, self.w2], dtype=complex)

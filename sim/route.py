@@ -1,0 +1,120 @@
+"""A glider's planned route as the autopilot sees it: the chain of PH quintics from plan.json, with arc length
+along the whole route and the nearest point to the aircraft found by Newton's method on the polynomial.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.ph.quintic import PHQuintic
+
+
+@dataclass(frozen=True)
+class RouteLeg:
+    start_id: str
+    end_id: str
+    curve: PHQuintic
+    s_start: float                    # arc length of the route at this leg's start
+
+    @property
+    def length(self) -> float:
+        return self.curve.arc_length()
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Nearest point of the route: leg index, curve parameter, arc length s along the route, the point, unit
+    tangent (complex), curvature, and the signed cross-track error (positive: aircraft left of the path)."""
+
+    leg: int
+    t: float
+    s: float
+    point: complex
+    tangent: complex
+    curvature: float
+    cross_track: float
+
+
+MAX_NEWTON_STEP = 0.05
+
+
+class PlannedRoute:
+    def __init__(self, legs: list[RouteLeg]):
+        self.legs = legs
+        self.length = legs[-1].s_start + legs[-1].length if legs else 0.0
+        self._coeffs = [self._polynomials(leg.curve) for leg in legs]
+
+    @classmethod
+    def from_plan(cls, epp_glider: dict) -> "PlannedRoute":
+        legs, s = [], 0.0
+        for leg in epp_glider["legs"]:
+            curve = PHQuintic.from_control_points(leg["control_points"])
+            legs.append(RouteLeg(leg["from"], leg["to"], curve, s))
+            s += curve.arc_length()
+        return cls(legs)
+
+    @staticmethod
+    def _polynomials(curve: PHQuintic):
+        """Power-basis coefficients (highest first, plain Python numbers) of r(t), r'(t), r''(t) and of the arc
+        length s(t): the projection runs every control step, where numpy's per-call cost would dominate."""
+        t = np.linspace(0.0, 1.0, 6)
+        r = np.polyfit(t, curve.point(t), 5)
+        s = np.polyfit(t, curve.arc_length_at(t), 5)
+        return (r.tolist(), np.polyder(r).tolist(), np.polyder(r, 2).tolist(), s.tolist())
+
+    def project(self, p: complex, leg: int, t: float, cold: bool = False) -> Projection:
+        """Nearest point to p, searching this leg from t (warm start) and moving on to the next leg when the
+        foot of the perpendicular runs past the leg's end (progress never goes back a leg). ``cold``: first
+        sample the rest of the leg for the nearest point (a far warm start can mislead Newton)."""
+        while True:
+            if cold:
+                t = self._coarse(p, leg, t)
+            t = self._newton(p, leg, t)
+            if t >= 1.0 and leg + 1 < len(self.legs):
+                leg, t = leg + 1, 0.0
+                continue
+            break
+        return self._projection(p, leg, t)
+
+    def _coarse(self, p: complex, leg: int, t: float) -> float:
+        grid = np.linspace(t, 1.0, 129)
+        return float(grid[np.argmin(np.abs(np.polyval(self._coeffs[leg][0], grid) - p))])
+
+    def _newton(self, p: complex, leg: int, t: float) -> float:
+        """Newton on d/dt |r(t) - p|^2 / 2 = 0, steps limited to MAX_NEWTON_STEP and kept only while they bring
+        the curve closer (far from the path the objective is not convex)."""
+        r, d1, d2, _ = self._coeffs[leg]
+        q = _horner(r, t)
+        for _ in range(8):
+            v, a = _horner(d1, t), _horner(d2, t)
+            f = ((q - p) * v.conjugate()).real
+            df = abs(v) ** 2 + ((q - p) * a.conjugate()).real
+            step = f / df if df > 0 else f / (abs(v) ** 2 + 1e-12)
+            step = min(max(step, -MAX_NEWTON_STEP), MAX_NEWTON_STEP)
+            if abs(step) < 1e-9:
+                return t
+            t_new = min(max(t - step, 0.0), 1.0)
+            q_new = _horner(r, t_new)
+            if abs(q_new - p) > abs(q - p) + 1e-9:
+                return t
+            if abs(t_new - t) < 1e-10:
+                return t_new
+            t, q = t_new, q_new
+        return t
+
+    def _projection(self, p: complex, leg: int, t: float) -> Projection:
+        r, d1, d2, s = self._coeffs[leg]
+        point, velocity, acceleration = _horner(r, t), _horner(d1, t), _horner(d2, t)
+        speed = abs(velocity)
+        tangent = velocity / speed
+        cross = (tangent.conjugate() * (p - point)).imag              # positive: p lies to the left
+        curvature = (velocity.conjugate() * acceleration).imag / speed ** 3
+        return Projection(leg, t, self.legs[leg].s_start + _horner(s, t).real, point, tangent, curvature, cross)
+
+
+def _horner(coefficients: list, t: float):
+    value = 0.0
+    for c in coefficients:
+        value = value * t + c
+    return value

@@ -1,0 +1,100 @@
+"""summary.json: per glider, what the plan predicted and what the physics did."""
+from __future__ import annotations
+
+import json
+import math
+from importlib.metadata import version
+from pathlib import Path
+
+import numpy as np
+
+from planner.scenario import Scenario
+from sim.flight import GliderFlight
+
+WALL_CLOCK_FIELDS = ("wall_time_s",)
+
+
+def predicted_height_loss(scenario: Scenario, epp_glider: dict) -> float:
+    """The plan's energy model: planned arc length at the glide ratio, less the planned thermal gains."""
+    gains = {t.id: (t.gain_m if t.gain_m is not None else t.energy_m / scenario.planner.glide_ratio)
+             for t in scenario.thermals}
+    planned_gain = sum(gains.get(leg["to"], 0.0) for leg in epp_glider["legs"])
+    return epp_glider["arc_length_m"] / scenario.planner.glide_ratio - planned_gain
+
+
+def glider_summary(scenario: Scenario, epp_glider: dict, vsp_glider: dict, flight: GliderFlight) -> dict:
+    r = flight.records
+    cruise = r["mode"] == 0
+    cross = r["cross_track_m"][cruise]
+    planned_ips = [i for i in vsp_glider["sequence"] if i in {p.id for p in scenario.interest_points}]
+    reached = [e["id"] for e in flight.events if e["type"] == "interest_point_passed"]
+    return {
+        "id": flight.id,
+        "outcome": flight.outcome,
+        "outcome_detail": flight.detail,
+        "planned_arc_m": epp_glider["arc_length_m"],
+        "flown_distance_m": flight.flown_distance_m,
+        "start_height_m": flight.start_height_m,
+        "final_height_m": flight.final_height_m,
+        "predicted_height_loss_m": predicted_height_loss(scenario, epp_glider),
+        "flown_height_loss_m": flight.start_height_m - flight.final_height_m,
+        "interest_points_reached": [i for i in planned_ips if i in reached],
+        "interest_points_missed": [i for i in planned_ips if i not in reached],
+        "interest_point_closest_m": {ip: d for ip, (d, _) in sorted(flight.ip_closest.items())},
+        "thermals": [{"id": v.id, "planned_gain_m": v.planned_gain_m, "achieved_gain_m": v.achieved_gain_m,
+                      "time_s": v.time_s, "entry_height_m": v.entry_height_m, "exit_height_m": v.exit_height_m,
+                      "climb_mps": v.achieved_gain_m / v.time_s if v.time_s > 0 else 0.0, "left_because": v.reason}
+                     for v in flight.thermals],
+        "cross_track_rms_m": float(np.sqrt(np.mean(cross ** 2))) if len(cross) else 0.0,
+        "cross_track_max_m": float(np.max(np.abs(cross))) if len(cross) else 0.0,
+        "rejoin_max_m": flight.rejoin_max_m,
+        "airspeed_error_max_mps": float(np.max(np.abs(r["airspeed_mps"][cruise] - scenario.planner.cruise_speed_mps)))
+        if cruise.any() else 0.0,
+        "sideslip_max_deg": float(np.degrees(np.max(np.abs(r["sideslip_rad"])))) if len(r["t"]) else 0.0,
+        "sim_time_s": float(r["t"][-1]) if len(r["t"]) else 0.0,
+        "wall_time_s": flight.wall_time_s,
+    }
+
+
+def mission_summary(scenario: Scenario, document: dict, flights: list[GliderFlight], seed: int) -> dict:
+    by_id = {g["id"]: g for g in document["vsp"]["gliders"]}
+    return {
+        "scenario": scenario.name,
+        "seed": seed,
+        "aircraft": scenario.aircraft,
+        "versions": {p: version(p) for p in ("coopsoar", "jsbsim", "numpy")},
+        "gliders": [glider_summary(scenario, g, by_id[g["id"]], f)
+                    for g, f in zip(document["epp"]["gliders"], flights)],
+    }
+
+
+def write_summary(summary: dict, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    clean = json.loads(json.dumps(summary, default=float), parse_constant=lambda c: None)
+    path.write_text(json.dumps(_finite(clean), indent=2) + "\n", encoding="utf-8")
+    return path
+
+
+def _finite(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    return value
+
+
+def summary_table(summary: dict) -> list[str]:
+    lines = [f"{'glider':>8} {'outcome':>11} {'planned m':>10} {'flown m':>9} {'pred. loss':>10} {'flown loss':>10} "
+             f"{'IPs':>5} {'xtrack rms/max':>15} {'sim s':>7} {'wall s':>7}"]
+    for g in summary["gliders"]:
+        ips = f"{len(g['interest_points_reached'])}/{len(g['interest_points_reached']) + len(g['interest_points_missed'])}"
+        lines.append(f"{g['id']:>8} {g['outcome']:>11} {g['planned_arc_m']:10.1f} {g['flown_distance_m']:9.1f} "
+                     f"{g['predicted_height_loss_m']:10.1f} {g['flown_height_loss_m']:10.1f} {ips:>5} "
+                     f"{g['cross_track_rms_m']:7.2f}/{g['cross_track_max_m']:<7.2f} {g['sim_time_s']:7.1f} "
+                     f"{g['wall_time_s']:7.2f}")
+        if g["outcome"] != "goal":
+            lines.append(f"{'':>8} {g['outcome_detail']}")
+    return lines

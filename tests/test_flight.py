@@ -1,0 +1,137 @@
+"""Flying plans in real JSBSim: the acceptance checks of the mission runner (no mocks)."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner.ph.quintic import PHQuintic
+from sim.cli import main
+from sim.geodesy import LocalFrame
+from sim.route import PlannedRoute
+from sim.tracks import read_tracks
+
+RUNS = Path(__file__).resolve().parent.parent / "runs"
+
+
+def fly(tmp_path_factory, scenario: Path, *extra: str) -> tuple[int, dict, Path]:
+    out = tmp_path_factory.mktemp(scenario.stem)
+    code = main(["fly", str(scenario), "-o", str(out), *extra])
+    return code, json.loads((out / "summary.json").read_text()), out
+
+
+@pytest.fixture(scope="module", params=["s1", "s2", "s3"])
+def thesis_flight(request, tmp_path_factory):
+    return fly(tmp_path_factory, RUNS / "thesis" / f"{request.param}.toml")
+
+
+def test_every_glider_reaches_goal_and_every_planned_interest_point(thesis_flight):
+    code, summary, out = thesis_flight
+    assert code == 0
+    plan = json.loads((out / "plan.json").read_text())
+    for glider, vsp in zip(summary["gliders"], plan["vsp"]["gliders"]):
+        assert glider["outcome"] == "goal"
+        planned = [i for i in vsp["sequence"] if i.startswith("ip")]
+        assert glider["interest_points_reached"] == planned and glider["interest_points_missed"] == []
+        assert all(d <= 10.0 for d in glider["interest_point_closest_m"].values())
+
+
+def test_tracking_airspeed_and_coordination_meet_the_acceptance_limits(thesis_flight):
+    _, summary, out = thesis_flight
+    tracks = read_tracks(out / "tracks.npz")
+    for glider in summary["gliders"]:
+        assert glider["cross_track_rms_m"] < 5.0 and glider["cross_track_max_m"] < 20.0
+        assert glider["airspeed_error_max_mps"] < 1.0
+        assert glider["sideslip_max_deg"] < 3.0
+        track = tracks[glider["id"]]
+        cruise = track["mode"] == 0
+        assert np.sqrt(np.mean(track["cross_track_m"][cruise] ** 2)) == pytest.approx(glider["cross_track_rms_m"])
+        assert len(track["t"]) == pytest.approx(glider["sim_time_s"] * 10.0, abs=2)     # logged at 10 Hz
+
+
+def test_thermals_are_climbed_and_left(thesis_flight):
+    _, summary, _ = thesis_flight
+    for glider in summary["gliders"]:
+        for thermal in glider["thermals"]:
+            assert thermal["achieved_gain_m"] >= thermal["planned_gain_m"]
+            assert thermal["left_because"] == "gain"
+
+
+def test_allen_thermal_of_w_star_2_5_gives_the_planned_gain(tmp_path_factory):
+    code, summary, _ = fly(tmp_path_factory, RUNS / "checks" / "one_thermal.toml")
+    glider = summary["gliders"][0]
+    assert code == 0 and glider["outcome"] == "goal"
+    (thermal,) = glider["thermals"]
+    assert thermal["id"] == "t1" and thermal["left_because"] == "gain"
+    assert 150.0 <= thermal["achieved_gain_m"] < 170.0
+    assert thermal["climb_mps"] > 0.8
+
+
+def test_short_of_energy_lands_out_and_says_where_and_why(tmp_path_factory):
+    code, summary, out = fly(tmp_path_factory, RUNS / "checks" / "short_of_energy.toml")
+    glider = summary["gliders"][0]
+    assert code == 4 and glider["outcome"] == "landed_out"
+    assert glider["final_height_m"] < 2.0
+    detail = glider["outcome_detail"]
+    assert "landed out at" in detail and "from the goal" in detail and "1:40.0" in detail
+    assert (out / "plan.json").exists() and (out / "tracks.npz").exists()
+
+
+def test_same_scenario_and_seed_fly_identically(tmp_path_factory):
+    runs = [fly(tmp_path_factory, RUNS / "checks" / "one_thermal.toml", "--seed", "7") for _ in range(2)]
+    strip = lambda s: {**s, "gliders": [{k: v for k, v in g.items() if k != "wall_time_s"}  # noqa: E731
+                                        for g in s["gliders"]]}
+    assert strip(runs[0][1]) == strip(runs[1][1]) and runs[0][1]["seed"] == 7
+    first, second = (read_tracks(out / "tracks.npz") for _, _, out in runs)
+    for glider in first:
+        for name in first[glider]:
+            assert np.array_equal(first[glider][name], second[glider][name], equal_nan=True)
+
+
+def test_sgs126_follows_its_route(tmp_path_factory):
+    code, summary, _ = fly(tmp_path_factory, RUNS / "checks" / "sgs126.toml")
+    glider = summary["gliders"][0]
+    assert code == 0 and summary["aircraft"] == "sgs126"
+    assert glider["cross_track_rms_m"] < 5.0 and glider["cross_track_max_m"] < 20.0
+    assert glider["interest_points_missed"] == []
+
+
+def test_fly_takes_a_given_plan_and_rejects_unknown_ids(tmp_path):
+    scenario = RUNS / "checks" / "one_thermal.toml"
+    plan = tmp_path / "plan.json"
+    assert main(["plan", str(scenario), "-o", str(plan)]) == 0
+    assert main(["fly", str(scenario), "--plan", str(plan), "-o", str(tmp_path / "run")]) == 0
+    doc = json.loads(plan.read_text())
+    doc["vsp"]["gliders"][0]["sequence"][0] = "nowhere"
+    plan.write_text(json.dumps(doc))
+    assert main(["fly", str(scenario), "--plan", str(plan), "-o", str(tmp_path / "bad")]) == 2
+
+
+def test_fast_local_frame_matches_pymap3d():
+    frame = LocalFrame(36.62, -116.02)
+    rng = np.random.default_rng(0)
+    for x, y in rng.uniform(-10_000.0, 10_000.0, (300, 2)):
+        lat, lon, _ = frame.to_geodetic(x, y, 0.0)
+        fx, fy = frame.to_local(lat, lon)
+        assert math.hypot(fx - x, fy - y) < 0.05
+        assert frame.to_local_exact(lat, lon) == pytest.approx((x, y), abs=1e-3)
+
+
+def test_route_projection_finds_the_nearest_point():
+    curve = PHQuintic(0j, 10 + 2j, 6 - 3j, 9 + 4j)
+    route = PlannedRoute.from_plan({"legs": [{"from": "a", "to": "b", "control_points":
+                                              [[p.real, p.imag] for p in curve.control_points()]}]})
+    rng = np.random.default_rng(1)
+    dense = np.linspace(0.0, 1.0, 20001)
+    points = curve.point(dense)
+    t = 0.0
+    for u in np.sort(rng.uniform(0.0, 1.0, 40)):
+        p = complex(curve.point(u)[0]) + complex(*rng.normal(0.0, 2.0, 2))
+        proj = route.project(p, 0, t)
+        t = proj.t
+        assert abs(p - proj.point) <= np.abs(points - p).min() + 1e-6
+        assert proj.s == pytest.approx(float(curve.arc_length_at(proj.t)[0]))
+        assert abs(proj.cross_track) == pytest.approx(abs(p - proj.point), abs=1e-6) or proj.t in (0.0, 1.0)
