@@ -125,7 +125,7 @@ class _Pilot:
         fdm = self.fdm
         lat, lon = fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"]
         height = fdm["position/h-agl-ft"] * FT
-        if not all(math.isfinite(v) for v in (lat, lon, height, fdm["velocities/vtrue-fps"])):
+        if not math.isfinite(lat + lon + height + fdm["velocities/vtrue-fps"]):
             return self._end("diverged", f"non-finite state at t = {t:.2f} s")
         x, y = self.frame.to_local(lat, lon)
         here = complex(x, y)

@@ -18,6 +18,7 @@ FIT_RANGE_M = 20_000.0
 
 
 def _monomials(dlat, dlon):
+    """The fit's basis; ``to_local`` evaluates the same terms, unrolled, in this order."""
     return [dlat, dlon, dlat * dlat, dlat * dlon, dlon * dlon,
             dlat ** 3, dlat * dlat * dlon, dlat * dlon * dlon, dlon ** 3]
 
@@ -40,12 +41,11 @@ class LocalFrame:
         lat, lon, h = pymap3d.enu2geodetic(x, y, height, self.lat0, self.lon0, 0.0)
         return float(lat), float(lon), float(h)
 
-    def to_local_exact(self, lat: float, lon: float, height: float = 0.0) -> tuple[float, float]:
-        x, y, _ = pymap3d.geodetic2enu(lat, lon, height, self.lat0, self.lon0, 0.0)
-        return float(x), float(y)
-
     def to_local(self, lat: float, lon: float) -> tuple[float, float]:
         """Fast local (x east, y north) for the flight loop."""
-        terms = _monomials(lat - self.lat0, lon - self.lon0)
-        cx, cy = self._coefficients
-        return (sum(c * t for c, t in zip(cx, terms)), sum(c * t for c, t in zip(cy, terms)))
+        a, b = lat - self.lat0, lon - self.lon0
+        aa, ab, bb = a * a, a * b, b * b
+        x1, x2, x3, x4, x5, x6, x7, x8, x9 = self._coefficients[0]
+        y1, y2, y3, y4, y5, y6, y7, y8, y9 = self._coefficients[1]
+        return (x1 * a + x2 * b + x3 * aa + x4 * ab + x5 * bb + (x6 * aa + x7 * ab + x8 * bb) * a + x9 * bb * b,
+                y1 * a + y2 * b + y3 * aa + y4 * ab + y5 * bb + (y6 * aa + y7 * ab + y8 * bb) * a + y9 * bb * b)

@@ -117,7 +117,6 @@ def test_fast_local_frame_matches_pymap3d():
         lat, lon, _ = frame.to_geodetic(x, y, 0.0)
         fx, fy = frame.to_local(lat, lon)
         assert math.hypot(fx - x, fy - y) < 0.05
-        assert frame.to_local_exact(lat, lon) == pytest.approx((x, y), abs=0.01)   # pymap3d round trip
 
 
 def test_route_projection_finds_the_nearest_point():

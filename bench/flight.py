@@ -1,0 +1,53 @@
+"""Flight benchmark: simulated seconds per wall-clock second of one glider flown by the harness (autopilot,
+thermal field, recording) against bare JSBSim stepping the same aircraft, measured in one run.
+
+    python bench/flight.py
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from planner.epp import plan_routes  # noqa: E402
+from planner.plan import plan_document  # noqa: E402
+from planner.scenario import load_scenario  # noqa: E402
+from planner.vsp import plan_visits  # noqa: E402
+from sim.aircraft import InitialState, new_fdm  # noqa: E402
+from sim.flight import fly_glider  # noqa: E402
+from sim.thermals import ThermalField  # noqa: E402
+from sim.trim import trim_glider  # noqa: E402
+
+SCENARIO = ROOT / "runs" / "thesis" / "s1.toml"
+
+
+def bare_rate(aircraft: str, steps: int) -> float:
+    fdm = new_fdm(aircraft)
+    trim_glider(fdm, InitialState(2000.0, 12.0, 90.0))
+    started = time.perf_counter()
+    for _ in range(steps):
+        fdm.run()
+    return steps * fdm.get_delta_t() / (time.perf_counter() - started)
+
+
+def main() -> None:
+    scenario = load_scenario(SCENARIO)
+    document = plan_document(scenario, visits := plan_visits(scenario), "auto", plan_routes(scenario, visits))
+    air = ThermalField.from_scenario(SCENARIO)
+    rows = []
+    for glider in document["epp"]["gliders"]:
+        flight = fly_glider(scenario, glider, air)
+        sim_s = float(flight.records["t"][-1])
+        rows.append((glider["id"], sim_s, flight.wall_time_s, bare_rate(scenario.aircraft, int(sim_s * 120))))
+    print(f"{SCENARIO.name}, {scenario.aircraft}, 120 Hz, guidance 60 Hz, logging 10 Hz, one run\n")
+    print("| glider | sim s | harness wall s | harness x real time | bare JSBSim x real time | overhead |")
+    print("|---|---|---|---|---|---|")
+    for gid, sim_s, wall, bare in rows:
+        print(f"| {gid} | {sim_s:.0f} | {wall:.2f} | {sim_s / wall:.0f} | {bare:.0f} | {bare / (sim_s / wall):.1f}x |")
+
+
+if __name__ == "__main__":
+    main()
