@@ -17,7 +17,7 @@ from planner.plan import plan_document  # noqa: E402
 from planner.scenario import load_scenario  # noqa: E402
 from planner.vsp import plan_visits  # noqa: E402
 from sim.aircraft import InitialState, new_fdm  # noqa: E402
-from sim.flight import fly_glider  # noqa: E402
+from sim.flight import fly_plan  # noqa: E402
 from sim.thermals import ThermalField  # noqa: E402
 from sim.trim import trim_glider  # noqa: E402
 
@@ -33,13 +33,38 @@ def bare_rate(aircraft: str, steps: int) -> float:
     return steps * fdm.get_delta_t() / (time.perf_counter() - started)
 
 
+def recorder_overhead(scenario, document, air, folder: Path) -> list[tuple]:
+    """Wall time of the whole mission with no recorder, MCAP only, Rerun only and both, in one run."""
+    from sim.record.mcap_log import McapRecorder
+    from sim.record.rerun_log import RerunRecorder
+
+    rows = []
+    for name in ("off", "mcap", "rerun", "both"):
+        recorders = []
+        if name in ("mcap", "both"):
+            recorders.append(McapRecorder(folder / "b.mcap", scenario, document, 0, SCENARIO, air))
+        if name in ("rerun", "both"):
+            recorders.append(RerunRecorder(folder / "b.rrd", scenario, document, 0, air))
+        started = time.perf_counter()
+        flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
+        for recorder in recorders:
+            recorder.close()
+        wall = time.perf_counter() - started
+        sim_min = sum(float(f.records["t"][-1]) for f in flights) / 60.0
+        per_minute = [r.path.stat().st_size / sim_min / 1e6 for r in recorders]
+        mcap_mb = per_minute[0] if name in ("mcap", "both") else None
+        rrd_mb = per_minute[-1] if name in ("rerun", "both") else None
+        rows.append((name, wall, mcap_mb, rrd_mb))
+    return rows
+
+
 def main() -> None:
     scenario = load_scenario(SCENARIO)
     document = plan_document(scenario, visits := plan_visits(scenario), "auto", plan_routes(scenario, visits))
     air = ThermalField.from_scenario(SCENARIO)
     rows = []
     for glider in document["epp"]["gliders"]:
-        flight = fly_glider(scenario, glider, air)
+        (flight,) = fly_plan(scenario, {"epp": {"gliders": [glider]}}, air)
         sim_s = float(flight.records["t"][-1])
         rows.append((glider["id"], sim_s, flight.wall_time_s, bare_rate(scenario.aircraft, int(sim_s * 120))))
     print(f"{SCENARIO.name}, {scenario.aircraft}, 120 Hz, guidance 60 Hz, logging 10 Hz, one run\n")
@@ -47,6 +72,17 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     for gid, sim_s, wall, bare in rows:
         print(f"| {gid} | {sim_s:.0f} | {wall:.2f} | {sim_s / wall:.0f} | {bare:.0f} | {bare / (sim_s / wall):.1f}x |")
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        rows = recorder_overhead(scenario, document, air, Path(folder))
+    base = rows[0][1]
+    print("\nrecorders, whole mission (2 gliders), logging at 10 Hz\n")
+    print("| recorders | wall s | overhead | MCAP MB per glider-minute | RRD MB per glider-minute |")
+    print("|---|---|---|---|---|")
+    for name, wall, mcap_mb, rrd_mb in rows:
+        fmt = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
+        print(f"| {name} | {wall:.2f} | {100 * (wall / base - 1):+.0f} % | {fmt(mcap_mb)} | {fmt(rrd_mb)} |")
 
 
 if __name__ == "__main__":

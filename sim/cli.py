@@ -7,7 +7,9 @@ visitation plan, or a PH route that breaks a constraint; the plan file is writte
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from planner.epp import plan_routes
@@ -61,13 +63,38 @@ def _fly(args: argparse.Namespace) -> int:
         raise InfeasibleScenario("the plan's routes break constraints: " + "; ".join(problems))
     out = Path(args.output) if args.output else Path("out") / scenario.name
     write_plan(document, out / "plan.json")
-    flights = fly_plan(scenario, document, air)
+    recorders = _recorders(args, scenario, document, air, out)
+    try:
+        flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
+    finally:                                 # exceptions, Ctrl-C and (see main) SIGTERM all close the files
+        for recorder in recorders:
+            recorder.close()
     summary = mission_summary(scenario, document, flights, args.seed)
     write_summary(summary, out / "summary.json")
     write_tracks(flights, out / "tracks.npz")
     print("\n".join(summary_table(summary)))
     print(f"wrote {out / 'summary.json'}")
     return 0 if all(f.outcome == "goal" for f in flights) else EXIT_FLIGHT_FAILED
+
+
+def _recorders(args, scenario, document, air, out: Path) -> list:
+    from sim.record.mcap_log import McapRecorder
+
+    recorders = [McapRecorder(out / "flight.mcap", scenario, document, args.seed, args.scenario, air)]
+    if args.rerun[0] != "off":
+        from sim.record.rerun_log import RerunRecorder
+
+        live = tuple(args.rerun) if args.rerun[0] in ("spawn", "connect") else ()
+        recorders.append(RerunRecorder(out / "flight.rrd", scenario, document, args.seed, air, live))
+    return recorders
+
+
+def _check(args: argparse.Namespace) -> int:
+    from sim.record.check import check_run
+
+    lines, complete = check_run(args.folder)
+    print("\n".join(lines))
+    return 0 if complete else 1
 
 
 def _polar(args: argparse.Namespace) -> int:
@@ -115,7 +142,12 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("-o", "--output", help="output folder (default out/<scenario>)")
     fly.add_argument("--seed", type=int, default=0, help="recorded with the run (the flight is deterministic)")
     fly.add_argument("--plan", help="fly this plan.json instead of planning")
+    fly.add_argument("--rerun", nargs="+", default=["save"], metavar="MODE",
+                     help="save (default: flight.rrd only), spawn (also a live viewer), connect ADDR, or off")
     fly.set_defaults(run=_fly)
+    check = commands.add_parser("check", help="say what a run folder holds and whether its files are complete")
+    check.add_argument("folder")
+    check.set_defaults(run=_check)
     polar = commands.add_parser("polar", help="measure an aircraft's glide polar by flying it in JSBSim")
     polar.add_argument("aircraft", help="our model (aircraft/NAME) or one shipped with JSBSim, e.g. sgs126")
     polar.add_argument("-o", "--output", help="polar TOML (default aircraft/NAME/polar.toml)")
@@ -130,8 +162,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame):
+    raise SystemExit(128 + signum)           # unwinds through every finally, closing the recorders
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if getattr(args, "rerun", ["save"])[0] not in ("save", "spawn", "connect", "off") or \
+            (args.command == "fly" and args.rerun[0] == "connect" and len(args.rerun) != 2):
+        print(f"error: --rerun {' '.join(args.rerun)}: give save, spawn, connect ADDR or off", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.run(args)
     except (ScenarioError, AircraftError) as exc:

@@ -20,6 +20,7 @@ from sim.aircraft import InitialState, new_fdm, set_air
 from sim.autopilot import (ClimbMonitor, circle_geometry, circling_radius, guidance_gains, lateral_bank,
                            thermal_gains)
 from sim.control import InnerLoops
+from sim.energy import planned_gain
 from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
 from sim.route import PlannedRoute
 from sim.thermals import ThermalField
@@ -85,14 +86,14 @@ class _Pilot:
     """One glider's flight: JSBSim instance, autopilot state and recording."""
 
     def __init__(self, scenario: Scenario, epp_glider: dict, air: ThermalField, frame: LocalFrame,
-                 config: FlightConfig):
+                 config: FlightConfig, recorders: tuple = ()):
         self.scenario, self.air, self.frame, self.config = scenario, air, frame, config
+        self.recorders = recorders
         self.glider = scenario.glider(epp_glider["id"])
         self.route = PlannedRoute.from_plan(epp_glider)
         self.thermal_ids = {t.id for t in scenario.thermals}
         self.ip_position = {p.id: complex(*p.at) for p in scenario.interest_points}
-        self.planned_gain = {t.id: (t.gain_m if t.gain_m is not None else t.energy_m / scenario.planner.glide_ratio)
-                             for t in scenario.thermals}
+        self.planned_gain = {t.id: planned_gain(scenario, t.id) for t in scenario.thermals}
         self.speed = scenario.planner.cruise_speed_mps
         self.bank_limit = math.radians(scenario.planner.bank_limit_deg)
         self.gains, self.thermal_gains = guidance_gains(scenario.aircraft), thermal_gains(scenario.aircraft)
@@ -176,7 +177,7 @@ class _Pilot:
         self.visit = ThermalVisit(thermal_id, self.planned_gain[thermal_id], t, height)
         self.monitor = ClimbMonitor(self.thermal_gains, height, self.visit.planned_gain_m, t)
         self.radius = circling_radius(self.speed, self.thermal_gains.bank_deg)
-        self.result.events.append({"t": t, "type": "thermal_entered", "id": thermal_id, "height_m": height})
+        self._event({"t": t, "type": "thermal_entered", "id": thermal_id, "height_m": height})
 
     def _on_exit_course(self, t: float, ground: complex) -> bool:
         """Leave the circle heading along the next leg (within EXIT_COURSE_DEG), or after one more circle."""
@@ -189,8 +190,8 @@ class _Pilot:
         v = self.visit
         v.exit_t, v.exit_height_m, v.reason = t, height, reason
         self.result.thermals.append(v)
-        self.result.events.append({"t": t, "type": "thermal_left", "id": v.id, "height_m": height,
-                                   "gain_m": v.achieved_gain_m, "reason": reason})
+        self._event({"t": t, "type": "thermal_left", "id": v.id, "height_m": height, "gain_m": v.achieved_gain_m,
+                     "reason": reason})
         self.mode, self.t_leg, self.visit, self.leaving = "rejoin", 0.0, None, None
 
     # --- interest points -----------------------------------------------------------------------------
@@ -214,10 +215,17 @@ class _Pilot:
         fdm = self.fdm
         s = projection.s if projection is not None else math.nan
         cross = projection.cross_track if projection is not None else math.nan
-        self.rows.append((t, x, y, height, lat, lon, fdm["velocities/vtrue-fps"] * FPS,
-                          fdm["velocities/h-dot-fps"] * FPS, fdm["attitude/phi-rad"], fdm["attitude/theta-rad"],
-                          fdm["attitude/psi-rad"], fdm["aero/beta-rad"], updraft, MODES.index(self.mode), s, cross,
-                          self.leg))
+        row = (t, x, y, height, lat, lon, fdm["velocities/vtrue-fps"] * FPS, fdm["velocities/h-dot-fps"] * FPS,
+               fdm["attitude/phi-rad"], fdm["attitude/theta-rad"], fdm["attitude/psi-rad"], fdm["aero/beta-rad"],
+               updraft, MODES.index(self.mode), s, cross, self.leg)
+        self.rows.append(row)
+        for recorder in self.recorders:
+            recorder.record(self.result.id, row)
+
+    def _event(self, event: dict) -> None:
+        self.result.events.append(event)
+        for recorder in self.recorders:
+            recorder.event(self.result.id, event)
 
     def _check_end(self, t: float, here: complex, height: float, projection) -> bool:
         goal = complex(*self.glider.goal)
@@ -241,7 +249,7 @@ class _Pilot:
         r = self.result
         r.outcome, r.detail = outcome, detail
         r.final_height_m = self.fdm["position/h-agl-ft"] * FT
-        r.events.append({"t": self.fdm["simulation/sim-time-sec"], "type": outcome, "detail": detail})
+        self._event({"t": self.fdm["simulation/sim-time-sec"], "type": outcome, "detail": detail})
         if self.visit is not None:                      # ended while circling
             self._leave_thermal(self.fdm["simulation/sim-time-sec"], r.final_height_m, outcome)
         return False
@@ -251,12 +259,12 @@ class _Pilot:
         if not r.detail:
             r.final_height_m = self.fdm["position/h-agl-ft"] * FT
             r.detail = f"no goal after {self.fdm['simulation/sim-time-sec']:.0f} s"
-            r.events.append({"t": self.fdm["simulation/sim-time-sec"], "type": "timeout", "detail": r.detail})
+            self._event({"t": self.fdm["simulation/sim-time-sec"], "type": "timeout", "detail": r.detail})
         table = np.array(self.rows, dtype=float).reshape(-1, len(RECORD_FIELDS))
         r.records = {name: table[:, k] for k, name in enumerate(RECORD_FIELDS)}
         for ip, (distance, t) in r.ip_closest.items():
             kind = "interest_point_passed" if distance <= self.config.ip_tolerance_m else "interest_point_missed"
-            r.events.append({"t": t, "type": kind, "id": ip, "closest_m": distance})
+            self._event({"t": t, "type": kind, "id": ip, "closest_m": distance})
         r.events.sort(key=lambda e: e["t"])
         return r
 
@@ -265,21 +273,21 @@ class _Pilot:
         return 2.0 * cruise + len(self.thermal_ids) * self.thermal_gains.max_time_s + self.config.timeout_margin_s
 
 
-def fly_glider(scenario: Scenario, epp_glider: dict, air: ThermalField, config: FlightConfig = FlightConfig()
-               ) -> GliderFlight:
-    """Fly one glider of a plan to its end."""
-    started = time.perf_counter()
+def fly_plan(scenario: Scenario, document: dict, air: ThermalField, config: FlightConfig = FlightConfig(),
+             recorders: tuple = ()) -> list[GliderFlight]:
+    """Fly every glider of a plan, each in its own JSBSim instance, stepped in lockstep so that what the
+    recorders receive is in time order."""
     frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
-    pilot = _Pilot(scenario, epp_glider, air, frame, config)
-    limit = pilot.timeout_s()
-    t = 0.0
-    while t < limit and pilot.step(t):
-        t = pilot.fdm["simulation/sim-time-sec"]
-    flight = pilot.finish()
-    flight.wall_time_s = time.perf_counter() - started
-    return flight
-
-
-def fly_plan(scenario: Scenario, document: dict, air: ThermalField, config: FlightConfig = FlightConfig()
-             ) -> list[GliderFlight]:
-    return [fly_glider(scenario, g, air, config) for g in document["epp"]["gliders"]]
+    pilots = [_Pilot(scenario, g, air, frame, config, recorders) for g in document["epp"]["gliders"]]
+    limits = [p.timeout_s() for p in pilots]
+    active = list(range(len(pilots)))
+    while active:
+        for k in list(active):
+            pilot = pilots[k]
+            started = time.perf_counter()
+            t = pilot.fdm["simulation/sim-time-sec"]
+            flying = t < limits[k] and pilot.step(t)
+            pilot.result.wall_time_s += time.perf_counter() - started
+            if not flying:
+                active.remove(k)
+    return [p.finish() for p in pilots]

@@ -9,17 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from planner.scenario import Scenario
+from sim.energy import PlanEnergyModel
 from sim.flight import GliderFlight
 
 WALL_CLOCK_FIELDS = ("wall_time_s",)
-
-
-def predicted_height_loss(scenario: Scenario, epp_glider: dict) -> float:
-    """The plan's energy model: planned arc length at the glide ratio, less the planned thermal gains."""
-    gains = {t.id: (t.gain_m if t.gain_m is not None else t.energy_m / scenario.planner.glide_ratio)
-             for t in scenario.thermals}
-    planned_gain = sum(gains.get(leg["to"], 0.0) for leg in epp_glider["legs"])
-    return epp_glider["arc_length_m"] / scenario.planner.glide_ratio - planned_gain
 
 
 def glider_summary(scenario: Scenario, epp_glider: dict, vsp_glider: dict, flight: GliderFlight) -> dict:
@@ -36,7 +29,7 @@ def glider_summary(scenario: Scenario, epp_glider: dict, vsp_glider: dict, fligh
         "flown_distance_m": flight.flown_distance_m,
         "start_height_m": flight.start_height_m,
         "final_height_m": flight.final_height_m,
-        "predicted_height_loss_m": predicted_height_loss(scenario, epp_glider),
+        "predicted_height_loss_m": PlanEnergyModel(scenario, epp_glider).predicted_loss,
         "flown_height_loss_m": flight.start_height_m - flight.final_height_m,
         "interest_points_reached": [i for i in planned_ips if i in reached],
         "interest_points_missed": [i for i in planned_ips if i not in reached],

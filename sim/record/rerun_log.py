@@ -1,0 +1,144 @@
+"""Rerun recording of a mission (``flight.rrd``), with a default blueprint: 3D view (terrain plane, thermals,
+planned routes, flown tracks, glider poses), time series of height (planned and flown), energy error, airspeed,
+bank and climb rate, height against planned arc length, and the event log.
+
+Rows are buffered and sent with ``send_columns`` (per-call ``log`` would cost more than the flight): once at
+the end when only saving (each ``send_columns`` call costs milliseconds, and flushing every 10 s of flight
+doubled the run time), every LIVE_FLUSH_S simulated seconds when streaming to a viewer. One RecordingStream per mission, its id derived from scenario, seed and glider set, no
+wall-clock timeline: the same run gives the same recording.
+"""
+from __future__ import annotations
+
+import math
+import uuid
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from sim.energy import PlanEnergyModel
+from sim.flight import RECORD_FIELDS
+from sim.record.mcap_log import planned_route_3d
+
+LIVE_FLUSH_S = 5.0
+SERIES = ("height", "planned_height", "energy_error", "airspeed", "bank", "climb")
+COLUMN = {name: k for k, name in enumerate(RECORD_FIELDS)}
+
+
+def recording_id(scenario_name: str, seed: int, gliders: list[str]) -> str:
+    return str(uuid.uuid5(uuid.NAMESPACE_URL, f"coopsoar/{scenario_name}/{seed}/{'+'.join(sorted(gliders))}"))
+
+
+def blueprint() -> rrb.Blueprint:
+    plots = [rrb.TimeSeriesView(origin=f"/plots/{name}", name=name) for name in SERIES]
+    return rrb.Blueprint(rrb.Horizontal(
+        rrb.Spatial3DView(origin="/world", name="3D"),
+        rrb.Vertical(*plots),
+        rrb.Vertical(rrb.Spatial2DView(origin="/height_vs_arc", name="height vs planned arc length"),
+                     rrb.TextLogView(origin="/events", name="events")),
+        column_shares=[2, 1, 1]))
+
+
+class RerunRecorder:
+    def __init__(self, path: str | Path, scenario, document: dict, seed: int, air, live: tuple = ()):
+        gliders = [g["id"] for g in document["epp"]["gliders"]]
+        self.rec = rr.RecordingStream("coopsoar", recording_id=recording_id(scenario.name, seed, gliders))
+        self.rec.set_log_time_enabled(False)
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.rec.save(self.path, default_blueprint=blueprint())
+        self.flush_every = LIVE_FLUSH_S if live else float("inf")
+        if live[:1] == ("spawn",):
+            self.rec.spawn(default_blueprint=blueprint())
+        elif live[:1] == ("connect",):
+            self.rec.connect_grpc(live[1], default_blueprint=blueprint())
+        self.energy = {g["id"]: PlanEnergyModel(scenario, g) for g in document["epp"]["gliders"]}
+        self.start_height = {g.id: (g.altitude_m or 0.0) for g in scenario.gliders}
+        self.rows: dict[str, list] = {g: [] for g in gliders}
+        self.all_rows: dict[str, list] = {g: [] for g in gliders}
+        self.events: list[tuple[float, str]] = []
+        self.last_s: dict[str, float] = {}
+        self.flushed_at = 0.0
+        self._closed = False
+        self._static(scenario, document, air)
+
+    def _static(self, scenario, document, air) -> None:
+        rec = self.rec
+        rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        places = np.array([w.at for w in scenario.waypoints] + [g.start for g in scenario.gliders]
+                          + [g.goal for g in scenario.gliders]).reshape(-1, 2)
+        centre, half = places.mean(axis=0), (np.ptp(places, axis=0) + 1000.0) / 2
+        rec.log("/world/terrain", rr.Boxes3D(centers=[[centre[0], centre[1], -0.5]], half_sizes=[[*half, 0.5]],
+                                             colors=[[120, 150, 100]], fill_mode="solid"), static=True)
+        for t in air.thermals:
+            top = min(t.top_m, 2000.0)
+            rec.log(f"/world/thermals/{t.id}", rr.Cylinders3D(lengths=[top], radii=[60.0],
+                                                              centers=[[t.at[0], t.at[1], top / 2]],
+                                                              colors=[[255, 140, 0, 60]]), static=True)
+        rec.log("/world/interest_points", rr.Points3D([[p.at[0], p.at[1], 5.0] for p in scenario.interest_points],
+                                                      radii=8.0, colors=[[40, 200, 40]],
+                                                      labels=[p.id for p in scenario.interest_points]), static=True)
+        for g in document["epp"]["gliders"]:
+            route = planned_route_3d(g, self.energy[g["id"]], self.start_height[g["id"]])
+            rec.log(f"/world/routes/{g['id']}", rr.LineStrips3D([route[:, :3]], colors=[[30, 100, 230]]), static=True)
+            rec.log(f"/height_vs_arc/planned/{g['id']}", rr.LineStrips2D([route[:, [3, 2]]],
+                                                                          colors=[[30, 100, 230]]), static=True)
+
+    def record(self, glider: str, row: tuple) -> None:
+        s = row[COLUMN["s_m"]]
+        s = s if math.isfinite(s) else self.last_s.get(glider, 0.0)
+        self.last_s[glider] = s
+        planned = self.start_height[glider] - self.energy[glider].predicted_loss_at(s)
+        entry = (*row, s, planned)
+        self.rows[glider].append(entry)
+        self.all_rows[glider].append(entry)
+        if row[0] - self.flushed_at >= self.flush_every:
+            self.flush()
+
+    def event(self, glider: str, event: dict) -> None:
+        text = ", ".join(f"{k}={v:.2f}" if isinstance(v, float) else f"{k}={v}"
+                         for k, v in event.items() if k not in ("t", "type"))
+        self.events.append((event["t"], f"{glider} {event['type']}: {text}"))
+
+    def flush(self) -> None:
+        """Send the buffered rows as columns."""
+        for glider, rows in self.rows.items():
+            if not rows:
+                continue
+            a = np.array(rows, dtype=float)
+            t = rr.TimeColumn("sim_time", duration=a[:, COLUMN["t"]])
+            c = COLUMN
+            height, planned = a[:, c["height_m"]], a[:, -1]
+            series = {"height": height, "planned_height": planned, "energy_error": planned - height,
+                      "airspeed": a[:, c["airspeed_mps"]], "bank": np.degrees(a[:, c["bank_rad"]]),
+                      "climb": a[:, c["climb_mps"]]}
+            for name, values in series.items():
+                self.rec.send_columns(f"/plots/{name}/{glider}", indexes=[t], columns=rr.Scalars.columns(scalars=values))
+            self.rec.send_columns(f"/world/gliders/{glider}", indexes=[t], columns=rr.Transform3D.columns(
+                translation=a[:, [c["x"], c["y"], c["height_m"]]]))
+            rows.clear()
+        if self.events:
+            times, texts = zip(*sorted(self.events))
+            self.rec.send_columns("/events", indexes=[rr.TimeColumn("sim_time", duration=list(times))],
+                                  columns=rr.TextLog.columns(text=list(texts)))
+            self.events.clear()
+        self.flushed_at = max((r[-1][0] for r in self.all_rows.values() if r), default=0.0)
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self.flush()
+            for glider, rows in self.all_rows.items():
+                if rows:
+                    a = np.array(rows, dtype=float)
+                    c = COLUMN
+                    self.rec.log(f"/world/tracks/{glider}", rr.LineStrips3D(
+                        [a[:, [c["x"], c["y"], c["height_m"]]]], colors=[[220, 40, 40]]), static=True)
+                    self.rec.log(f"/height_vs_arc/flown/{glider}", rr.LineStrips2D(
+                        [a[:, [len(RECORD_FIELDS), c["height_m"]]]], colors=[[220, 40, 40]]), static=True)
+        finally:
+            self.rec.flush()
+            self.rec.disconnect()

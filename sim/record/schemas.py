@@ -1,0 +1,43 @@
+"""JSON schemas of the MCAP channels: the Foxglove well-known types (recognised by name, so that Foxglove's 3D,
+Map, Plot and Log panels work unconfigured) and our own records, under stable names."""
+from __future__ import annotations
+
+import json
+
+NUMBER, STRING, INTEGER = {"type": "number"}, {"type": "string"}, {"type": "integer"}
+TIME = {"type": "object", "properties": {"sec": INTEGER, "nsec": INTEGER}}
+VECTOR3 = {"type": "object", "properties": {"x": NUMBER, "y": NUMBER, "z": NUMBER}}
+QUATERNION = {"type": "object", "properties": {"x": NUMBER, "y": NUMBER, "z": NUMBER, "w": NUMBER}}
+POSE = {"type": "object", "properties": {"position": VECTOR3, "orientation": QUATERNION}}
+COLOR = {"type": "object", "properties": {"r": NUMBER, "g": NUMBER, "b": NUMBER, "a": NUMBER}}
+
+
+def _obj(title: str, properties: dict) -> dict:
+    return {"title": title, "type": "object", "properties": properties}
+
+
+SCHEMAS = {
+    "foxglove.PoseInFrame": _obj("foxglove.PoseInFrame", {"timestamp": TIME, "frame_id": STRING, "pose": POSE}),
+    "foxglove.FrameTransform": _obj("foxglove.FrameTransform", {
+        "timestamp": TIME, "parent_frame_id": STRING, "child_frame_id": STRING,
+        "translation": VECTOR3, "rotation": QUATERNION}),
+    "foxglove.LocationFix": _obj("foxglove.LocationFix", {
+        "timestamp": TIME, "frame_id": STRING, "latitude": NUMBER, "longitude": NUMBER, "altitude": NUMBER,
+        "position_covariance": {"type": "array", "items": NUMBER}, "position_covariance_type": INTEGER}),
+    "foxglove.Log": _obj("foxglove.Log", {
+        "timestamp": TIME, "level": INTEGER, "message": STRING, "name": STRING, "file": STRING, "line": INTEGER}),
+    "foxglove.SceneUpdate": _obj("foxglove.SceneUpdate", {
+        "deletions": {"type": "array"}, "entities": {"type": "array", "items": {"type": "object"}}}),
+    "coopsoar.GliderState": _obj("coopsoar.GliderState", {
+        name: (INTEGER if name in ("mode_code", "leg") else STRING if name == "mode" else NUMBER)
+        for name in ("t", "x", "y", "height_m", "lat_deg", "lon_deg", "airspeed_mps", "climb_mps", "bank_rad",
+                     "pitch_rad", "heading_rad", "sideslip_rad", "updraft_mps", "mode", "mode_code", "s_m",
+                     "cross_track_m", "leg")}),
+    "coopsoar.Energy": _obj("coopsoar.Energy", {
+        "t": NUMBER, "s_m": NUMBER, "predicted_height_loss_m": NUMBER, "flown_height_loss_m": NUMBER,
+        "error_m": NUMBER}),
+}
+
+
+def schema_bytes(name: str) -> bytes:
+    return json.dumps(SCHEMAS[name]).encode()
