@@ -74,6 +74,9 @@ def _fly(args: argparse.Namespace) -> int:
     write_tracks(flights, out / "tracks.npz")
     print("\n".join(summary_table(summary)))
     print(f"wrote {out / 'summary.json'}")
+    from sim.report import build_report
+
+    print(f"wrote {build_report(out, args.scenario)[1]}")
     return 0 if all(f.outcome == "goal" for f in flights) else EXIT_FLIGHT_FAILED
 
 
@@ -87,6 +90,14 @@ def _recorders(args, scenario, document, air, out: Path) -> list:
         live = tuple(args.rerun) if args.rerun[0] in ("spawn", "connect") else ()
         recorders.append(RerunRecorder(out / "flight.rrd", scenario, document, args.seed, air, live))
     return recorders
+
+
+def _report(args: argparse.Namespace) -> int:
+    from sim.report import build_report
+
+    md, page = build_report(args.folder, args.scenario)
+    print(f"wrote {md}\nwrote {page}")
+    return 0
 
 
 def _check(args: argparse.Namespace) -> int:
@@ -145,6 +156,10 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--rerun", nargs="+", default=["save"], metavar="MODE",
                      help="save (default: flight.rrd only), spawn (also a live viewer), connect ADDR, or off")
     fly.set_defaults(run=_fly)
+    report = commands.add_parser("report", help="planner-versus-physics energy report of a run folder")
+    report.add_argument("folder")
+    report.add_argument("--scenario", help="scenario file (default: the one attached to flight.mcap)")
+    report.set_defaults(run=_report)
     check = commands.add_parser("check", help="say what a run folder holds and whether its files are complete")
     check.add_argument("folder")
     check.set_defaults(run=_check)

@@ -9,14 +9,28 @@ from pathlib import Path
 import numpy as np
 
 from planner.scenario import Scenario
-from sim.energy import PlanEnergyModel
+from sim.energy import PlanEnergyModel, TurnAwareModel, load_polar
 from sim.flight import GliderFlight
 
 WALL_CLOCK_FIELDS = ("wall_time_s",)
 
 
+def cruise_energy(records: dict) -> dict:
+    """Height budget of the cruise (everything but circling): the loss flown, the lift the air gave on the way
+    (integral of the updraft felt), and their sum, the loss relative to the air that the energy models predict."""
+    mode, h, w, t = records["mode"], records["height_m"], records["updraft_mps"], records["t"]
+    cruise = (mode[1:] != 1) & (mode[:-1] != 1)
+    flown = float(np.sum(-np.diff(h)[cruise]))
+    lift = float(np.sum((0.5 * (w[1:] + w[:-1]) * np.diff(t))[cruise]))
+    return {"flown_cruise_loss_m": flown, "lift_en_route_m": lift, "air_relative_cruise_loss_m": flown + lift}
+
+
 def glider_summary(scenario: Scenario, epp_glider: dict, vsp_glider: dict, flight: GliderFlight) -> dict:
     r = flight.records
+    plan_model = PlanEnergyModel(scenario, epp_glider)
+    turn_aware = TurnAwareModel(load_polar(scenario.aircraft), scenario.planner.cruise_speed_mps)
+    turn_aware_cruise = sum(turn_aware.leg_loss(leg["control_points"]) for leg in epp_glider["legs"])
+    planned_gains = plan_model.gained_by(plan_model.arc_length_m)
     cruise = r["mode"] == 0
     cross = r["cross_track_m"][cruise]
     planned_ips = [i for i in vsp_glider["sequence"] if i in {p.id for p in scenario.interest_points}]
@@ -29,8 +43,12 @@ def glider_summary(scenario: Scenario, epp_glider: dict, vsp_glider: dict, fligh
         "flown_distance_m": flight.flown_distance_m,
         "start_height_m": flight.start_height_m,
         "final_height_m": flight.final_height_m,
-        "predicted_height_loss_m": PlanEnergyModel(scenario, epp_glider).predicted_loss,
+        "predicted_height_loss_m": plan_model.predicted_loss,
+        "predicted_height_loss_turn_aware_m": turn_aware_cruise - planned_gains,
         "flown_height_loss_m": flight.start_height_m - flight.final_height_m,
+        "predicted_cruise_loss_thesis_m": plan_model.arc_length_m / plan_model.glide_ratio,
+        "predicted_cruise_loss_turn_aware_m": turn_aware_cruise,
+        **cruise_energy(r),
         "interest_points_reached": [i for i in planned_ips if i in reached],
         "interest_points_missed": [i for i in planned_ips if i not in reached],
         "interest_point_closest_m": {ip: d for ip, (d, _) in sorted(flight.ip_closest.items())},

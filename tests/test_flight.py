@@ -134,3 +134,15 @@ def test_route_projection_finds_the_nearest_point():
         assert abs(p - proj.point) <= np.abs(points - p).min() + 1e-6
         assert proj.s == pytest.approx(float(curve.arc_length_at(proj.t)[0]))
         assert abs(proj.cross_track) == pytest.approx(abs(p - proj.point), abs=1e-6) or proj.t in (0.0, 1.0)
+
+
+def test_turn_aware_model_is_within_3_percent_of_the_flight(thesis_flight):
+    _, summary, _ = thesis_flight
+    for glider in summary["gliders"]:
+        flown = glider["air_relative_cruise_loss_m"]
+        assert glider["predicted_cruise_loss_turn_aware_m"] == pytest.approx(flown, rel=0.03)
+        # the thesis model (glide ratio 20 where the aircraft flies ~21.8) is visibly further off
+        thesis_error = abs(glider["predicted_cruise_loss_thesis_m"] / flown - 1)
+        assert thesis_error > 2 * abs(glider["predicted_cruise_loss_turn_aware_m"] / flown - 1)
+        assert glider["predicted_height_loss_turn_aware_m"] == pytest.approx(
+            glider["predicted_cruise_loss_turn_aware_m"] - sum(t["planned_gain_m"] for t in glider["thermals"]))

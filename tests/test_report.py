@@ -1,0 +1,103 @@
+"""The energy report of a recorded run: tables against summary.json and the MCAP, a valid self-contained HTML."""
+from __future__ import annotations
+
+import json
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.cli import main
+from sim.energy import TurnAwareModel, load_polar
+from sim.report import read_states
+from sim.tracks import read_tracks
+
+RUNS = Path(__file__).resolve().parent.parent / "runs"
+VOID = {"meta", "img", "br", "hr", "link", "input"}
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    assert main(["fly", str(RUNS / "thesis" / "s1.toml"), "-o", str(out), "--rerun", "off"]) == 0
+    (out / "report.md").unlink()
+    assert main(["report", str(out)]) == 0              # from the run's files alone (scenario from the MCAP)
+    return out, json.loads((out / "summary.json").read_text())
+
+
+class Structure(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.stack, self.errors, self.sources, self.tags = [], [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append(tag)
+        attrs = dict(attrs)
+        self.sources += [v for k, v in attrs.items() if k in ("src", "href")]
+        if tag not in VOID:
+            self.stack.append(tag)
+
+    def handle_endtag(self, tag):
+        if not self.stack or self.stack.pop() != tag:
+            self.errors.append(tag)
+
+
+def test_html_is_valid_and_self_contained(report):
+    out, summary = report
+    page = (out / "report.html").read_text()
+    parser = Structure()
+    parser.feed(page)
+    assert page.startswith("<!DOCTYPE html>") and not parser.errors and not parser.stack
+    assert parser.sources and all(s.startswith("data:image/png;base64,") for s in parser.sources)
+    assert parser.tags.count("img") == 1 + len(summary["gliders"])
+    assert "script" not in parser.tags and "link" not in parser.tags
+
+
+def test_tables_agree_with_summary(report):
+    out, summary = report
+    md = (out / "report.md").read_text()
+    for g in summary["gliders"]:
+        row = next(line for line in md.splitlines() if line.startswith(f"| {g['id']} | goal |"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert float(cells[2]) == pytest.approx(g["predicted_cruise_loss_thesis_m"], abs=0.05)
+        assert float(cells[3]) == pytest.approx(g["predicted_cruise_loss_turn_aware_m"], abs=0.05)
+        assert float(cells[4]) == pytest.approx(g["air_relative_cruise_loss_m"], abs=0.05)
+        assert float(cells[9]) == pytest.approx(g["flown_height_loss_m"], abs=0.05)
+        assert f"## Glider {g['id']}" in md and "**Verdict:** held" in md
+        for t in g["thermals"]:
+            assert f"| {t['id']} | {t['planned_gain_m']:.1f} | {t['achieved_gain_m']:.1f} |" in md
+
+
+def test_leg_tables_add_up_to_the_glider_totals(report):
+    out, summary = report
+    md = (out / "report.md").read_text()
+    plan = json.loads((out / "plan.json").read_text())
+    for g, epp in zip(summary["gliders"], plan["epp"]["gliders"]):
+        section = md.split(f"## Glider {g['id']}")[1].split("### Thermals")[0]
+        rows = [[c.strip() for c in line.strip("|").split("|")] for line in section.splitlines()
+                if line.startswith("| ") and "→" in line]
+        assert len(rows) == len(epp["legs"])
+        assert sum(float(r[2]) for r in rows) == pytest.approx(epp["arc_length_m"], abs=0.5)
+        assert sum(float(r[5]) for r in rows) == pytest.approx(g["predicted_cruise_loss_turn_aware_m"], abs=0.05)
+        assert sum(float(r[8]) for r in rows) == pytest.approx(g["air_relative_cruise_loss_m"], rel=0.02)
+
+
+def test_report_reads_the_mcap_not_memory(report):
+    out, _ = report
+    from_mcap = read_states(out / "flight.mcap")
+    from_npz = read_tracks(out / "tracks.npz")
+    for glider, track in from_npz.items():
+        assert np.array_equal(from_mcap[glider]["height_m"], track["height_m"])
+        assert np.array_equal(from_mcap[glider]["mode"], track["mode"])
+
+
+def test_turn_aware_model_reproduces_the_measured_turn_table():
+    for aircraft in ("coopsoar-uav", "sgs126"):
+        polar = load_polar(aircraft)
+        for turn in polar["turn"]:
+            model = TurnAwareModel(polar, turn["speed_mps"])
+            assert float(model.sink(np.radians(turn["bank_deg"]))) == pytest.approx(turn["sink_mps"], rel=1e-9)
+        for point in polar["straight"]:
+            model = TurnAwareModel(polar, point["speed_mps"])
+            assert float(model.sink(0.0)) == pytest.approx(point["sink_mps"], rel=1e-9)
