@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
+from planner.aircraft_data import load_polar, turn_sink_coefficient
 from planner.ph import bernstein
 from planner.ph.quintic import PHQuintic, curvature_bound, hermite
 
@@ -38,6 +39,7 @@ CONTINUITY_TOL = 1e-3            # curvature jump allowed at an interest point, 
 SIGMA_MIN_FRACTION = 0.05
 #: box on the scaled variables (|w|^2 ~ 5 x scaled chord <= 5 for a straight leg): keeps SLSQP from running away
 VARIABLE_BOUND = 6.0
+BENDING_SAMPLES = 33             # Simpson's rule for the turn-aware cost's bending energy (odd)
 PENALTY_WEIGHTS = (1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4, 1e5)
 #: (samples per leg, curvature margin) tried in turn, each from the Hermite start, until a route is certified
 ATTEMPTS = ((16, 0.01), (48, 0.03), (128, 0.08))
@@ -123,6 +125,7 @@ class RouteProblem:
     start_heading: complex
     goal_heading: complex | None
     kappa_max: float
+    turn_cost_m2: float = 0.0       # c of the turn-aware cost L + c * integral of kappa^2 ds (0: the thesis's L)
 
     @property
     def n_legs(self) -> int:
@@ -211,6 +214,12 @@ class _Program:
 
     def __init__(self, problem: RouteProblem, samples: int, margin: float):
         self.problem, self.layout = problem, _Layout(problem)
+        self.bend_weight = problem.turn_cost_m2 / max(float(np.abs(np.diff(np.array(problem.points))).max()), 1.0) ** 2
+        tq = np.linspace(0.0, 1.0, BENDING_SAMPLES)
+        self.Bq, self.dBq = bernstein.basis(2, tq), bernstein.derivative_basis(2, tq)
+        self.wq = np.full(BENDING_SAMPLES, 2.0)
+        self.wq[1::2], self.wq[[0, -1]] = 4.0, 1.0
+        self.wq /= 3.0 * (BENDING_SAMPLES - 1)                   # Simpson's rule on [0, 1]
         points = np.array(problem.points)
         self.scale = max(float(np.abs(np.diff(points)).max()), 1.0)
         self.chords = np.diff(points) / self.scale
@@ -232,13 +241,35 @@ class _Program:
             self._cache = (key, (np.stack([ends[:, 0], w1, ends[:, 1]], axis=1), dw1))
         return self._cache[1]
 
+    def bending(self, x) -> float:
+        """Integral of kappa^2 ds over all legs (scaled units): 4 N^2 / sigma^3 dt, by Simpson's rule."""
+        sigma2, numerator, _, _ = self._curvature_terms(self.coefficients(x)[0], self.Bq, self.dBq)
+        return float(np.sum(4 * numerator ** 2 / sigma2 ** 1.5 @ self.wq))
+
+    def bending_jac(self, x):
+        W, dw1 = self.coefficients(x)
+        sigma2, numerator, g_sigma2, g_numerator = self._curvature_terms(W, self.Bq, self.dBq)
+        d_numerator = (8 * numerator / sigma2 ** 1.5 * self.wq)[..., None]
+        d_sigma2 = (-6 * numerator ** 2 / sigma2 ** 2.5 * self.wq)[..., None]
+        g = np.sum(d_numerator * g_numerator + d_sigma2 * g_sigma2, axis=1)        # (legs, 3)
+        return self.layout.real_gradient(_fold(g, dw1).reshape(1, -1))[0]
+
+    def objective(self, x) -> float:
+        """The cost (3.4.7): total arc length, plus c * bending energy under the turn-aware energy model."""
+        value = self.length(x)
+        return value + self.bend_weight * self.bending(x) if self.bend_weight else value
+
+    def objective_jac(self, x):
+        gradient = self.length_jac(x)
+        return gradient + self.bend_weight * self.bending_jac(x) if self.bend_weight else gradient
+
     def penalised(self, weight: float):
-        """Objective and gradient of length + weight * sum(continuity^2), the continuation towards (3.4.6)."""
+        """Objective and gradient of cost + weight * sum(continuity^2), the continuation towards (3.4.6)."""
         def value(x):
-            return self.length(x) + weight * float(np.sum(self.continuity(x) ** 2))
+            return self.objective(x) + weight * float(np.sum(self.continuity(x) ** 2))
 
         def gradient(x):
-            return self.length_jac(x) + 2 * weight * self.continuity(x) @ np.atleast_2d(self.continuity_jac(x))
+            return self.objective_jac(x) + 2 * weight * self.continuity(x) @ np.atleast_2d(self.continuity_jac(x))
         return value, gradient
 
     def curvature_jump(self, x) -> float:
@@ -273,7 +304,7 @@ class _Program:
     def curvature(self, x):
         """kappa sigma^2 - 2N >= 0 and kappa sigma^2 + 2N >= 0 at every sample of every leg (over kappa), and
         sigma >= sigma_min: both sides of the first two vanish at a cusp (w = 0), which the third excludes."""
-        sigma2, numerator, _, _ = self._curvature_terms(self.coefficients(x)[0])
+        sigma2, numerator, _, _ = self._curvature_terms(self.coefficients(x)[0], self.B, self.dB)
         return np.concatenate([(self.kappa * sigma2 - 2 * numerator).ravel(),
                                (self.kappa * sigma2 + 2 * numerator).ravel(),
                                self.kappa * (np.sqrt(sigma2) - self.sigma_min[:, None]).ravel()]) / self.kappa
@@ -281,7 +312,7 @@ class _Program:
     def curvature_jac(self, x):
         W, dw1 = self.coefficients(x)
         n_legs, samples = len(W), self.B.shape[0]
-        _, _, g_sigma2, g_numerator = self._curvature_terms(W)
+        _, _, g_sigma2, g_numerator = self._curvature_terms(W, self.B, self.dB)
         sigma = np.abs(W @ self.B.T)[..., None] ** 2
         C = self.layout.C.reshape(n_legs, 2, -1)                 # each leg's rows of C: the Jacobian is blockwise
         blocks = []
@@ -291,13 +322,15 @@ class _Program:
             blocks.append(np.real(np.einsum("lsk,lkn->lsn", np.conj(folded), C)).reshape(n_legs * samples, -1))
         return np.vstack(blocks) / self.kappa
 
-    def _curvature_terms(self, W):
-        w = W @ self.B.T                 # (legs, samples)
-        dw = W @ self.dB.T
+    @staticmethod
+    def _curvature_terms(W, B, dB):
+        """sigma^2 and N = Im(conj(w) w') at the samples of the bases B, dB, with their complex gradients."""
+        w = W @ B.T                      # (legs, samples)
+        dw = W @ dB.T
         sigma = np.abs(w) ** 2
         numerator = np.imag(np.conj(w) * dw)
-        g_sigma2 = 4 * sigma[..., None] * self.B[None] * w[..., None]                      # d(sigma^2)
-        g_numerator = -1j * (self.B[None] * dw[..., None] - self.dB[None] * w[..., None])   # d(Im(conj(w) w'))
+        g_sigma2 = 4 * sigma[..., None] * B[None] * w[..., None]                      # d(sigma^2)
+        g_numerator = -1j * (B[None] * dw[..., None] - dB[None] * w[..., None])       # d(Im(conj(w) w'))
         return sigma ** 2, numerator, g_sigma2, g_numerator
 
     def curvature_constraint(self) -> dict:
@@ -381,7 +414,7 @@ def _solve(program: _Program, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
     poor local minima on the section 3.5 scenarios; the continuation reaches shorter routes in fewer iterations.)"""
     options = {"maxiter": 400, "ftol": 1e-12}
     bounds = [(-VARIABLE_BOUND, VARIABLE_BOUND)] * program.layout.n
-    result = minimize(program.length, x0, jac=program.length_jac, constraints=[program.curvature_constraint()],
+    result = minimize(program.objective, x0, jac=program.objective_jac, constraints=[program.curvature_constraint()],
                       method="SLSQP", bounds=bounds, options=options)
     x, iterations = result.x, int(result.nit)
     for weight in PENALTY_WEIGHTS if program.smooth_joints else ():
@@ -391,7 +424,7 @@ def _solve(program: _Program, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
         result = minimize(value, x, jac=gradient, constraints=[program.curvature_constraint()], method="SLSQP",
                           bounds=bounds, options=options)
         iterations += int(result.nit)
-        if not _acceptable(program, result.x, program.length(x)):
+        if not _acceptable(program, result.x, program.objective(x)):
             break                             # a diverged stage: keep the last good point
         x = result.x
     return x, iterations, str(result.message)
@@ -399,8 +432,8 @@ def _solve(program: _Program, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
 
 def _acceptable(program: _Program, x: np.ndarray, reference_length: float) -> bool:
     """A continuation step is kept only if it respects the sampled bound and did not run away in length."""
-    length = program.length(x)
-    return bool(np.isfinite(length) and length <= 1.5 * reference_length and program.curvature(x).min() >= -1e-6)
+    cost = program.objective(x)
+    return bool(np.isfinite(cost) and cost <= 1.5 * reference_length and program.curvature(x).min() >= -1e-6)
 
 
 def optimise_route(problem: RouteProblem, glider_id: str = "") -> GliderRoute:
@@ -424,6 +457,9 @@ def optimise_route(problem: RouteProblem, glider_id: str = "") -> GliderRoute:
 def route_problems(scenario, vsp_plan) -> list[RouteProblem]:
     """The chain of points of every glider of a VSP plan (``planner.vsp.problem.VisitPlan``)."""
     limit = kappa_max(scenario.planner.bank_limit_deg, scenario.planner.cruise_speed_mps)
+    turn_cost = 0.0
+    if scenario.planner.energy_model == "turn-aware":
+        turn_cost = turn_sink_coefficient(load_polar(scenario.aircraft), scenario.planner.cruise_speed_mps)
     waypoints, n_ip = scenario.waypoints, len(scenario.interest_points)
     out = []
     for glider, seq in zip(scenario.gliders, vsp_plan.sequences):
@@ -431,7 +467,7 @@ def route_problems(scenario, vsp_plan) -> list[RouteProblem]:
         points = (complex(*glider.start),) + tuple(complex(*waypoints[j].at) for j in seq) + (complex(*glider.goal),)
         goal_heading = None if glider.goal_heading_deg is None else compass_to_complex(glider.goal_heading_deg)
         out.append(RouteProblem(ids, points, tuple(j < n_ip for j in seq), compass_to_complex(glider.heading_deg),
-                                goal_heading, limit))
+                                goal_heading, limit, turn_cost))
     return out
 
 

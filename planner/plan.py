@@ -89,6 +89,7 @@ def epp_section(scenario: Scenario, routes: RoutePlan) -> dict:
                         "feasible": route.feasible, "energy_feasible": energy_ok, "margin_m": margin,
                         "legs": [_leg_entry(leg) for leg in route.legs]})
     return {"gliders": gliders, "kappa_max": routes.kappa_max, "feasible": routes.feasible,
+            "energy_model": scenario.planner.energy_model,
             "stats": {"time_s": routes.time_s, "iterations": routes.iterations}}
 
 

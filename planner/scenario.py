@@ -28,7 +28,7 @@ SCHEMA: dict[str, set[str]] = {
     "root": {"scenario", "planner", "glider", "interest_point", "thermal", "environment"},
     "scenario": {"name", "aircraft", "origin"},
     "origin": {"lat", "lon"},
-    "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps"},
+    "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps", "energy_model"},
     "glider": {"id", "start", "heading_deg", "goal", "goal_heading_deg", "altitude_m", "energy_m"},
     "interest_point": {"id", "at"},
     "thermal": {"id", "at", "gain_m", "energy_m", "model", "w_star_mps", "peak_mps", "zi_m", "radius_m"},
@@ -83,6 +83,7 @@ class PlannerSettings:
     reserve_m: float = DEFAULT_RESERVE_M
     bank_limit_deg: float = DEFAULT_BANK_LIMIT_DEG
     cruise_speed_mps: float = DEFAULT_CRUISE_SPEED_MPS
+    energy_model: str = "thesis"        # EPP cost: "thesis" (arc length) or "turn-aware" (+ turning sink)
 
 
 @dataclass(frozen=True)
@@ -205,7 +206,17 @@ def _planner(path: Path, doc: dict, aircraft: str) -> PlannerSettings:
                                 positive=True),
         cruise_speed_mps=t.number("cruise_speed_mps", polar.get("cruise_speed_mps", DEFAULT_CRUISE_SPEED_MPS),
                                   positive=True),
+        energy_model=_energy_model(t, aircraft, bool(polar)),
     )
+
+
+def _energy_model(t: Table, aircraft: str, has_polar: bool) -> str:
+    model = t.text("energy_model", "thesis")
+    if model not in ("thesis", "turn-aware"):
+        t.fail("energy_model", "must be 'thesis' or 'turn-aware'")
+    if model == "turn-aware" and not has_polar:
+        t.fail("energy_model", f"needs the measured polar of {aircraft!r} (run: soar polar {aircraft})")
+    return model
 
 
 def _glider(path: Path, t: Table, ident: str, settings: PlannerSettings) -> Glider:

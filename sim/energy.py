@@ -3,12 +3,10 @@ planned glide ratio over the planned arc length, with each planned thermal gain 
 from __future__ import annotations
 
 import bisect
-import math
-import tomllib
 
 import numpy as np
 
-from planner.aircraft_data import polar_file
+from planner.aircraft_data import turn_sink_coefficient
 from planner.ph.quintic import PHQuintic
 from planner.scenario import Scenario
 
@@ -55,37 +53,32 @@ class TurnAwareModel:
     integrated along the curve, from the measured polar (``aircraft/<name>/polar.toml``).
 
     sink(V, phi) = straight sink measured at V (interpolated in the polar's straight table)
-                   x the parabolic polar's turn factor P(V, phi) / P(V, 0)
+                   x the parabolic polar's turn factor 1 + c kappa^2 (``planner.aircraft_data.turn_sink_coefficient``,
+                     the same that the planner's turn-aware EPP cost uses)
                    x the turn table's correction at phi,
-    where P(V, phi) = V (cd0 / CL + k CL) / cos(phi) with CL = CL* (V*/V)^2 / cos(phi) (CL* = sqrt(cd0 / k) at the
-    best-glide speed V*; the drag of lift W / cos(phi)), and the correction is the ratio of measured to so-predicted
+    where the correction is the ratio of measured to so-predicted
     sink at each bank of the turn table, interpolated in bank (1.00 for our model, up to 1.16 for sgs126 at 45 deg,
     which holds opposite aileron and some slip). A test holds the model to both tables. The bank of
     a coordinated turn on curvature kappa is atan(V^2 kappa / g).
     """
 
     def __init__(self, polar: dict, cruise_speed_mps: float, samples_per_leg: int = 400):
-        self.cd0, self.k = polar["cd0"], polar["k"]
-        self.cl_star, self.v_star = math.sqrt(self.cd0 / self.k), polar["best_glide_speed_mps"]
+        self.polar = polar
         self.samples = samples_per_leg
         self.table_speeds = np.array([p["speed_mps"] for p in polar["straight"]])
         self.table_sinks = np.array([p["sink_mps"] for p in polar["straight"]])
         banks, ratios = [0.0], [1.0]
         for turn in polar["turn"]:
-            bank = math.radians(turn["bank_deg"])
+            bank = np.radians(turn["bank_deg"])
             banks.append(bank)
             ratios.append(turn["sink_mps"] / self._uncorrected_sink(turn["speed_mps"], bank))
         self.turn_banks, self.turn_ratios = np.array(banks), np.array(ratios)
         self.speed = cruise_speed_mps
 
-    def _parabolic(self, speed: float, bank_rad):
-        cos = np.cos(bank_rad)
-        cl = self.cl_star * (self.v_star / speed) ** 2 / cos
-        return speed * (self.cd0 / cl + self.k * cl) / cos
-
     def _uncorrected_sink(self, speed: float, bank_rad):
         straight = np.interp(speed, self.table_speeds, self.table_sinks)
-        return straight * self._parabolic(speed, bank_rad) / self._parabolic(speed, 0.0)
+        curvature = G * np.tan(bank_rad) / speed ** 2
+        return straight * (1.0 + turn_sink_coefficient(self.polar, speed) * curvature ** 2)
 
     def sink(self, bank_rad):
         correction = np.interp(np.abs(bank_rad), self.turn_banks, self.turn_ratios)
@@ -110,5 +103,3 @@ class TurnAwareModel:
         return float(self.sink(0.0)) / self.speed
 
 
-def load_polar(aircraft: str) -> dict:
-    return tomllib.loads(polar_file(aircraft).read_text(encoding="utf-8"))

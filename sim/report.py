@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from planner.scenario import Scenario, load_scenario
-from sim.energy import PlanEnergyModel, TurnAwareModel, load_polar
+from planner.aircraft_data import load_polar
+from sim.energy import PlanEnergyModel, TurnAwareModel
 from sim.flight import RECORD_FIELDS
 from sim.record.check import json_decoder_factory
 from sim.record.mcap_log import planned_route_3d

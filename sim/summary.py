@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from planner.scenario import Scenario
-from sim.energy import PlanEnergyModel, TurnAwareModel, load_polar
+from planner.aircraft_data import load_polar
+from sim.energy import PlanEnergyModel, TurnAwareModel
 from sim.flight import GliderFlight
 
 WALL_CLOCK_FIELDS = ("wall_time_s",)

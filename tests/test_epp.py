@@ -126,3 +126,58 @@ def test_infeasible_route_exits_3_and_still_writes_the_plan(tmp_path, capsys):
     assert bad and all(leg["violations"] for leg in bad)
     err = capsys.readouterr().err
     assert "route infeasible" in err and "curvature" in err and "Traceback" not in err
+
+
+def _turn_aware(path: Path, tmp_path: Path) -> Path:
+    text = path.read_text().replace("[planner]", '[planner]\nenergy_model = "turn-aware"', 1)
+    out = tmp_path / f"{path.stem}-turn-aware.toml"
+    out.write_text(text)
+    return out
+
+
+def _bending(doc: dict) -> float:
+    """Integral of kappa^2 ds of a plan's routes, by dense sampling of the control points."""
+    t = np.linspace(0.0, 1.0, 20_001)
+    total = 0.0
+    for glider in doc["epp"]["gliders"]:
+        for leg in glider["legs"]:
+            cp = np.array(leg["control_points"])
+            _, d1, _ = bezier(cp, t)
+            total += np.trapezoid(curvature(cp, t) ** 2 * np.abs(d1), t)
+    return total
+
+
+def test_turn_aware_energy_model_trades_length_for_gentler_turns(tmp_path):
+    from planner.aircraft_data import load_polar, turn_sink_coefficient
+
+    thesis, turning = tmp_path / "thesis.json", tmp_path / "turning.json"
+    assert main(["plan", str(THESIS / "s3.toml"), "-o", str(thesis)]) == 0
+    assert main(["plan", str(_turn_aware(THESIS / "s3.toml", tmp_path)), "-o", str(turning)]) == 0
+    a, b = json.loads(thesis.read_text()), json.loads(turning.read_text())
+    assert a["epp"]["energy_model"] == "thesis" and b["epp"]["energy_model"] == "turn-aware"
+    assert b["epp"]["feasible"]
+    c = turn_sink_coefficient(load_polar("coopsoar-uav"), 12.0)
+    length = lambda d: sum(g["arc_length_m"] for g in d["epp"]["gliders"])  # noqa: E731
+    assert _bending(b) < _bending(a)                            # gentler turns ...
+    assert length(b) >= length(a) - 1e-6                         # ... for a little more length,
+    assert length(b) + c * _bending(b) < length(a) + c * _bending(a)     # and less turn-aware cost
+
+
+def test_bending_gradient_matches_finite_differences():
+    from planner.epp import _Program
+
+    problem = RouteProblem(("g", "ip", "t", "goal"), (0j, 800 + 300j, 1500 - 200j, 2500 + 0j), (True, False),
+                           compass_to_complex(90.0), None, kappa_max(30.0, 12.0), 96.0)
+    program = _Program(problem, 16, 0.01)
+    x = program.x0 + 0.01 * np.random.default_rng(0).normal(size=program.layout.n)
+    numeric = np.array([(program.objective(x + h) - program.objective(x - h)) / 2e-6
+                        for h in np.eye(len(x)) * 1e-6])
+    assert np.allclose(program.objective_jac(x), numeric, atol=1e-6)
+
+
+def test_turn_aware_needs_a_measured_polar(tmp_path, capsys):
+    text = _turn_aware(THESIS / "s1.toml", tmp_path).read_text().replace('name = "s1"', 'name = "s1"\naircraft = "SGS"')
+    path = tmp_path / "nopolar.toml"
+    path.write_text(text)
+    assert main(["plan", str(path)]) == 2
+    assert "planner.energy_model" in capsys.readouterr().err

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.energy import TurnAwareModel, load_polar
+from planner.aircraft_data import load_polar
+from sim.energy import TurnAwareModel
 from sim.report import read_states
 from sim.tracks import read_tracks
 
