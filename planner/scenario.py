@@ -110,11 +110,13 @@ class Scenario:
 class Table:
     """Typed reads from one TOML table, each failure a ScenarioError naming ``where.key``."""
 
-    def __init__(self, path: Path, where: str, data: Any, schema_key: str):
+    def __init__(self, path: Path, where: str, data: Any, schema_key: str | set[str]):
+        """``schema_key`` names a table of :data:`SCHEMA`, or is the set of allowed keys itself."""
         if not isinstance(data, dict):
             raise ScenarioError(path, where, data, "must be a table")
         self.path, self.where, self.data = path, where, data
-        unknown = sorted(set(data) - SCHEMA[schema_key])
+        allowed = schema_key if isinstance(schema_key, set) else SCHEMA[schema_key]
+        unknown = sorted(set(data) - allowed)
         if unknown:
             raise ScenarioError(path, self._name(unknown[0]), data[unknown[0]], "unknown key")
 

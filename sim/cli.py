@@ -7,6 +7,7 @@ visitation plan, or a PH route that breaks a constraint; the plan file is writte
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import threading
@@ -92,6 +93,18 @@ def _recorders(args, scenario, document, air, out: Path) -> list:
     return recorders
 
 
+def _batch(args: argparse.Namespace) -> int:
+    from sim.batch import read_results, run_batch
+
+    path = run_batch(args.sweep, args.output or Path("out") / Path(args.sweep).stem, workers=args.workers,
+                     scheduler=args.scheduler, dask_local=args.dask_local, record=args.record)
+    rows = read_results(path)
+    runs = {r["run_id"] for r in rows}
+    ok = {r["run_id"] for r in rows} - {r["run_id"] for r in rows if r["outcome"] != "goal"}
+    print(f"{len(ok)}/{len(runs)} runs with every glider at its goal; wrote {path}")
+    return 0
+
+
 def _report(args: argparse.Namespace) -> int:
     from sim.report import build_report
 
@@ -156,6 +169,15 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--rerun", nargs="+", default=["save"], metavar="MODE",
                      help="save (default: flight.rrd only), spawn (also a live viewer), connect ADDR, or off")
     fly.set_defaults(run=_fly)
+    batch = commands.add_parser("batch", help="plan and fly every run of a sweep, locally or on Dask")
+    batch.add_argument("sweep", help="sweep TOML (runs/sweeps/)")
+    batch.add_argument("-o", "--output", help="output folder (default out/<sweep>)")
+    batch.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local process pool size")
+    where = batch.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", help="address of a running Dask scheduler")
+    where.add_argument("--dask-local", type=int, metavar="N", help="start a Dask LocalCluster of N workers")
+    batch.add_argument("--record", choices=("none", "mcap", "all"), default="mcap")
+    batch.set_defaults(run=_batch)
     report = commands.add_parser("report", help="planner-versus-physics energy report of a run folder")
     report.add_argument("folder")
     report.add_argument("--scenario", help="scenario file (default: the one attached to flight.mcap)")

@@ -1,0 +1,371 @@
+"""Headless batches (``soar batch``): a sweep file varies a base scenario at random; every run plans and flies
+one derived scenario and returns its summary rows. One code path serves a local process pool, a Dask cluster
+(``--scheduler``) and a Dask LocalCluster (``--dask-local``): each executor gets the same task function.
+
+Each run has a stable id (scenario, aircraft, sample, seed) and a folder ``DIR/<run-id>/`` holding its derived
+scenario (``soar fly`` on it reproduces the run exactly) and its recordings. ``DIR/results.parquet`` (CSV when
+pyarrow is missing) is rewritten atomically as each run finishes, so an interrupted batch keeps every finished
+row and the same command completes the rest. A failing run becomes a row with its error.
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+import tomllib
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from planner.scenario import ScenarioError, Table, load_scenario
+
+SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft"}
+VARY_KEYS = {"thermal_strength_scale", "thermal_jitter_m", "interest_point_jitter_m", "wind_speed_mps",
+             "wind_from_deg", "start_height_offset_m"}
+DEFAULT_STRENGTH = {"allen": ("w_star_mps", 2.0), "gaussian": ("peak_mps", 3.0)}
+
+
+@dataclass(frozen=True)
+class Task:
+    run_id: str
+    scenario_path: str           # the derived scenario, saved in the run's folder
+    variation: dict
+    record: str                  # none | mcap | all
+    folder: str
+
+
+# --- sweep file ------------------------------------------------------------------------------------------
+def load_sweep(path: str | Path) -> dict:
+    """Parse and check a sweep file (ScenarioError naming file, field and value on bad input)."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ScenarioError(path, "file", str(path), f"cannot be read ({exc})") from None
+    for key in doc:
+        if key not in ("sweep", "vary"):
+            raise ScenarioError(path, key, doc[key], "unknown table (expected [sweep] and [vary])")
+    t = Table(path, "sweep", doc.get("sweep", {}), SWEEP_KEYS)
+    sweep = t.data
+    if ("base" in sweep) == ("scenarios" in sweep):
+        raise ScenarioError(path, "sweep.base|scenarios", None, "give exactly one of base and scenarios")
+    files = [sweep["base"]] if "base" in sweep else sweep["scenarios"]
+    if not isinstance(files, list) or not files or not all(isinstance(f, str) for f in files):
+        raise ScenarioError(path, "sweep.scenarios", files, "must be a list of scenario paths")
+    scenarios = [(path.parent / f).resolve() for f in files]
+    for f in scenarios:
+        load_scenario(f)                                   # a bad base is a bad input, not a failed run
+    aircraft = sweep.get("aircraft", [None])
+    if not isinstance(aircraft, list) or not all(a is None or isinstance(a, str) for a in aircraft):
+        raise ScenarioError(path, "sweep.aircraft", aircraft, "must be a list of aircraft names")
+    samples = t.number("samples", minimum=1)
+    if samples != int(samples):
+        t.fail("samples", "must be a whole number")
+    vary = {}
+    for key, spec in doc.get("vary", {}).items():
+        vary[key] = _distribution(path, key, spec)
+    return {"name": t.text("name"), "scenarios": scenarios, "samples": int(samples),
+            "seed": int(t.number("seed", default=0.0)), "aircraft": aircraft, "vary": vary}
+
+
+def _distribution(path: Path, key: str, spec) -> tuple[str, float, float]:
+    where = f"vary.{key}"
+    if key not in VARY_KEYS:
+        raise ScenarioError(path, where, spec, f"unknown variation (known: {', '.join(sorted(VARY_KEYS))})")
+    if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in ("uniform", "normal"):
+        raise ScenarioError(path, where, spec, "must be { uniform = [lo, hi] } or { normal = [mean, sd] }")
+    kind, values = next(iter(spec.items()))
+    if (not isinstance(values, list) or len(values) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values)):
+        raise ScenarioError(path, f"{where}.{kind}", values, "must be two finite numbers")
+    if kind == "uniform" and values[0] > values[1] or kind == "normal" and values[1] < 0:
+        raise ScenarioError(path, f"{where}.{kind}", values, "needs lo <= hi (uniform) or sd >= 0 (normal)")
+    return kind, float(values[0]), float(values[1])
+
+
+# --- derived scenarios -----------------------------------------------------------------------------------
+def draw(vary: dict, rng: np.random.Generator) -> dict:
+    """One value of each variation, in a fixed order (so that the draws do not depend on the file's order)."""
+    values = {}
+    for key in sorted(vary):
+        kind, a, b = vary[key]
+        values[key] = float(rng.uniform(a, b) if kind == "uniform" else rng.normal(a, b))
+    return values
+
+
+def derive(base: dict, values: dict, rng: np.random.Generator, aircraft: str | None, name: str) -> dict:
+    """A copy of the base scenario document with the drawn variations applied."""
+    doc = {k: (dict(v) if isinstance(v, dict) else [dict(x) for x in v] if isinstance(v, list) else v)
+           for k, v in base.items()}
+    doc["scenario"] = dict(doc.get("scenario", {}), name=name)
+    if aircraft:
+        doc["scenario"]["aircraft"] = aircraft
+    for t in doc.get("thermal", []):
+        if "thermal_strength_scale" in values:
+            key, default = DEFAULT_STRENGTH[t.get("model", "allen")]
+            t[key] = t.get(key, default) * values["thermal_strength_scale"]
+        t["at"] = _jitter(t["at"], values.get("thermal_jitter_m", 0.0), rng)
+    for p in doc.get("interest_point", []):
+        p["at"] = _jitter(p["at"], values.get("interest_point_jitter_m", 0.0), rng)
+    if "wind_speed_mps" in values or "wind_from_deg" in values:
+        env = dict(doc.get("environment", {}))
+        wind = dict(env.get("wind", {"from_deg": 0.0, "speed_mps": 0.0}))
+        wind["speed_mps"] = max(values.get("wind_speed_mps", wind["speed_mps"]), 0.0)
+        wind["from_deg"] = values.get("wind_from_deg", wind["from_deg"]) % 360.0
+        env["wind"] = wind
+        doc["environment"] = env
+    for g in doc.get("glider", []):
+        offset = values.get("start_height_offset_m", 0.0)
+        if "altitude_m" in g:
+            g["altitude_m"] = g["altitude_m"] + offset
+    return doc
+
+
+def _jitter(at: list, distance: float, rng: np.random.Generator) -> list:
+    angle = rng.uniform(0.0, 2 * math.pi)
+    return [at[0] + distance * math.cos(angle), at[1] + distance * math.sin(angle)]
+
+
+def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
+    """Every run of the sweep, with its derived scenario written to its folder."""
+    import tomli_w
+
+    out_tasks = []
+    for base_path in sweep["scenarios"]:
+        base = tomllib.loads(base_path.read_text(encoding="utf-8"))
+        for aircraft in sweep["aircraft"]:
+            plane = aircraft or base.get("scenario", {}).get("aircraft", "coopsoar-uav")
+            for sample in range(sweep["samples"]):
+                rng = np.random.default_rng([sweep["seed"], sample])
+                values = draw(sweep["vary"], rng)
+                run_id = f"{sweep['name']}-{base_path.stem}-{plane}-s{sample:03d}-seed{sweep['seed']}"
+                folder = out / run_id
+                folder.mkdir(parents=True, exist_ok=True)
+                path = folder / "scenario.toml"
+                path.write_text(tomli_w.dumps(derive(base, values, rng, aircraft, run_id)), encoding="utf-8")
+                out_tasks.append(Task(run_id, str(path), values, record, str(folder)))
+    return out_tasks
+
+
+# --- one run (the task every executor runs) --------------------------------------------------------------
+def run_task(task: Task) -> list[dict]:
+    """Plan and fly one derived scenario; its summary rows (one per glider), or one row with the error."""
+    started = time.perf_counter()
+    base = {"run_id": task.run_id, **{f"vary_{k}": v for k, v in task.variation.items()}}
+    try:
+        summary = _fly(task)
+    except Exception as exc:                          # a failed run is a row, never the end of the batch
+        message = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        return [{**base, "glider": "", "outcome": "error", "error": message,
+                 "wall_time_s": time.perf_counter() - started, "detail": traceback.format_exc(limit=3)[-400:]}]
+    rows = []
+    for g in summary["gliders"]:
+        rows.append({**base, "glider": g["id"], "outcome": g["outcome"], "error": "",
+                     "predicted_loss_thesis_m": g["predicted_height_loss_m"],
+                     "predicted_loss_turn_aware_m": g["predicted_height_loss_turn_aware_m"],
+                     "flown_loss_m": g["flown_height_loss_m"],
+                     "cruise_error_thesis_pct": _pct(g["predicted_cruise_loss_thesis_m"], g["air_relative_cruise_loss_m"]),
+                     "cruise_error_turn_aware_pct": _pct(g["predicted_cruise_loss_turn_aware_m"],
+                                                         g["air_relative_cruise_loss_m"]),
+                     "arrival_height_m": g["final_height_m"],
+                     "interest_points_reached": len(g["interest_points_reached"]),
+                     "interest_points_planned": len(g["interest_points_reached"]) + len(g["interest_points_missed"]),
+                     "cross_track_rms_m": g["cross_track_rms_m"], "cross_track_max_m": g["cross_track_max_m"],
+                     "wall_time_s": g["wall_time_s"], "detail": g["outcome_detail"]})
+    return rows
+
+
+def _pct(predicted: float, flown: float) -> float:
+    return 100.0 * (predicted - flown) / flown if flown else math.nan
+
+
+def _fly(task: Task) -> dict:
+    from planner.epp import plan_routes
+    from planner.plan import InfeasibleScenario, explain_infeasible, plan_document, route_problems_in, write_plan
+    from planner.vsp import plan_visits
+    from sim.flight import fly_plan
+    from sim.summary import mission_summary, write_summary
+    from sim.thermals import ThermalField
+
+    scenario = load_scenario(task.scenario_path)
+    air = ThermalField.from_scenario(task.scenario_path)
+    visits = plan_visits(scenario)
+    if not visits.feasible:
+        raise InfeasibleScenario(explain_infeasible(scenario))
+    document = plan_document(scenario, visits, "auto", plan_routes(scenario, visits))
+    if route_problems_in(document):
+        raise InfeasibleScenario("; ".join(route_problems_in(document)))
+    folder = Path(task.folder)
+    write_plan(document, folder / "plan.json")
+    recorders = _recorders(task, scenario, document, air)
+    try:
+        flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
+    finally:
+        for recorder in recorders:
+            recorder.close()
+    summary = mission_summary(scenario, document, flights, 0)
+    write_summary(summary, folder / "summary.json")
+    return summary
+
+
+def _recorders(task: Task, scenario, document, air) -> list:
+    if task.record == "none":
+        return []
+    from sim.record.mcap_log import McapRecorder
+
+    recorders = [McapRecorder(Path(task.folder) / "flight.mcap", scenario, document, 0, task.scenario_path, air)]
+    if task.record == "all":
+        from sim.record.rerun_log import RerunRecorder
+
+        recorders.append(RerunRecorder(Path(task.folder) / "flight.rrd", scenario, document, 0, air))
+    return recorders
+
+
+# --- results ---------------------------------------------------------------------------------------------
+def results_path(out: Path) -> Path:
+    try:
+        import pyarrow  # noqa: F401
+
+        return out / "results.parquet"
+    except ImportError:
+        return out / "results.csv"
+
+
+def read_results(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    if path.suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        return pq.read_table(path).to_pylist()
+    import csv
+
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def write_results(rows: list[dict], path: Path) -> None:
+    """Atomically replace the results file (a kill never leaves it half written)."""
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    table = [{k: r.get(k) for k in columns} for r in rows]
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    if path.suffix == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        pq.write_table(pa.Table.from_pylist(table), tmp)
+    else:
+        import csv
+
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            writer = csv.DictWriter(f, fieldnames=columns)
+            writer.writeheader()
+            writer.writerows(table)
+    os.replace(tmp, path)
+
+
+# --- executors -------------------------------------------------------------------------------------------
+class _Pool:
+    """The local process pool, with the one interface the batch loop needs (submit, as_completed, close)."""
+
+    def __init__(self, workers: int):
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.executor = ProcessPoolExecutor(max_workers=workers)
+
+    def submit(self, task):
+        return self.executor.submit(run_task, task)
+
+    def as_completed(self, futures):
+        from concurrent.futures import as_completed
+
+        return as_completed(futures)
+
+    def close(self):
+        self.executor.shutdown(wait=True, cancel_futures=True)
+
+
+class _Dask:
+    """A Dask distributed client: an existing cluster (address) or a LocalCluster started here."""
+
+    def __init__(self, address: str | None = None, local_workers: int | None = None):
+        from distributed import Client, LocalCluster
+
+        self.cluster = None
+        if address is None:
+            self.cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1, processes=True,
+                                        dashboard_address=None)
+            address = self.cluster
+        self.client = Client(address)
+
+    def submit(self, task):
+        return self.client.submit(run_task, task, pure=False, key=f"run-{task.run_id}")
+
+    def as_completed(self, futures):
+        from distributed import as_completed
+
+        return as_completed(futures)
+
+    def close(self):
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def run_batch(sweep_path: str | Path, out: str | Path, workers: int = 1, scheduler: str | None = None,
+              dask_local: int | None = None, record: str = "mcap", progress: bool | None = None) -> Path:
+    """Run (or complete) a sweep; returns the results file."""
+    sweep = load_sweep(sweep_path)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = results_path(out)
+    rows = read_results(path)
+    done = {r["run_id"] for r in rows}
+    todo = [t for t in tasks(sweep, out, record) if t.run_id not in done]
+    executor = _Dask(scheduler, dask_local) if scheduler or dask_local else _Pool(workers)
+    report = _Progress(len(todo) + len(done), len(done), progress)
+    try:
+        futures = [executor.submit(t) for t in todo]
+        for future in executor.as_completed(futures):
+            finished = future.result()
+            rows = sorted(rows + finished, key=lambda r: (r["run_id"], r["glider"]))
+            write_results(rows, path)
+            report.step(finished)
+    finally:
+        executor.close()
+        report.close()
+    from sim.batch_report import write_batch_report
+
+    write_batch_report(rows, out, sweep["name"])
+    return path
+
+
+class _Progress:
+    """A progress bar on a terminal; plain periodic lines elsewhere (CI)."""
+
+    def __init__(self, total: int, done: int, bar: bool | None):
+        self.total, self.done, self.failed = total, done, 0
+        self.bar = sys.stdout.isatty() and not os.environ.get("CI") if bar is None else bar
+        self.last = time.monotonic()
+        if self.bar:
+            from rich.progress import Progress
+
+            self.progress = Progress(transient=False)
+            self.progress.start()
+            self.job = self.progress.add_task("runs", total=total, completed=done)
+
+    def step(self, rows: list[dict]) -> None:
+        self.done += 1
+        self.failed += any(r["outcome"] != "goal" for r in rows)
+        if self.bar:
+            self.progress.update(self.job, completed=self.done)
+        elif time.monotonic() - self.last > 10.0 or self.done == self.total:
+            self.last = time.monotonic()
+            print(f"batch: {self.done}/{self.total} runs finished, {self.failed} not at goal", flush=True)
+
+    def close(self) -> None:
+        if self.bar:
+            self.progress.stop()

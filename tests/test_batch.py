@@ -1,0 +1,99 @@
+"""Batches: the same rows from the process pool and a Dask LocalCluster, resume after a kill, failures as rows."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sim.batch import read_results, results_path
+from sim.cli import main
+
+SMOKE = Path(__file__).resolve().parent.parent / "runs" / "sweeps" / "ci-smoke.toml"
+
+
+def strip(rows):
+    return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def pool_rows(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pool")
+    assert main(["batch", str(SMOKE), "-o", str(out), "--workers", "2"]) == 0
+    return out, read_results(results_path(out))
+
+
+def test_pool_runs_every_sample_and_writes_the_report(pool_rows):
+    out, rows = pool_rows
+    assert len(rows) == 4 and len({r["run_id"] for r in rows}) == 4
+    assert all(r["outcome"] == "goal" and r["error"] == "" for r in rows)
+    assert all(0.8 <= r["vary_thermal_strength_scale"] <= 1.2 for r in rows)
+    report = (out / "batch-report.md").read_text()
+    assert "runs with every glider at its goal | 4 (100 %)" in report
+    assert all(f"]({r['run_id']}/)" in report for r in rows)
+    assert (out / "batch-report.html").read_text().count("data:image/png;base64,") == 1
+
+
+def test_dask_local_cluster_gives_identical_rows(pool_rows, tmp_path):
+    _, rows = pool_rows
+    assert main(["batch", str(SMOKE), "-o", str(tmp_path), "--dask-local", "2", "--record", "none"]) == 0
+    assert strip(read_results(results_path(tmp_path))) == strip(rows)
+
+
+def test_derived_scenario_reproduces_its_run(pool_rows, tmp_path):
+    out, rows = pool_rows
+    row = rows[1]
+    assert main(["fly", str(out / row["run_id"] / "scenario.toml"), "-o", str(tmp_path), "--rerun", "off"]) == 0
+    glider = json.loads((tmp_path / "summary.json").read_text())["gliders"][0]
+    assert glider["flown_height_loss_m"] == row["flown_loss_m"]
+    assert glider["final_height_m"] == row["arrival_height_m"]
+
+
+def test_killed_batch_resumes_without_duplicates(pool_rows, tmp_path):
+    _, rows = pool_rows
+    command = [sys.executable, "-m", "sim.cli", "batch", str(SMOKE), "-o", str(tmp_path), "--workers", "1",
+               "--record", "none"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not results_path(tmp_path).exists():
+        assert process.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait(timeout=30)
+    partial = read_results(results_path(tmp_path))
+    assert 1 <= len(partial) < 4
+    assert main(["batch", str(SMOKE), "-o", str(tmp_path), "--workers", "2", "--record", "none"]) == 0
+    final = read_results(results_path(tmp_path))
+    assert len({r["run_id"] for r in final}) == len(final) == 4
+    assert strip(final) == strip(rows)
+
+
+def test_failing_runs_become_error_rows(tmp_path):
+    sweep = tmp_path / "bad.toml"
+    sweep.write_text(SMOKE.read_text().replace("samples = 4", "samples = 2").replace(
+        "start_height_offset_m = { normal = [0.0, 5.0] }", "start_height_offset_m = { normal = [-500.0, 0.0] }")
+        .replace('base = "../checks/one_thermal.toml"', f'base = "{SMOKE.parent.parent / "checks" / "one_thermal.toml"}"'))
+    assert main(["batch", str(sweep), "-o", str(tmp_path / "out"), "--workers", "1", "--record", "none"]) == 0
+    rows = read_results(results_path(tmp_path / "out"))
+    assert len(rows) == 2 and all(r["outcome"] == "error" for r in rows)
+    assert all("altitude_m" in r["error"] and "ScenarioError" in r["error"] for r in rows)
+
+
+@pytest.mark.parametrize("edit, field", [(("samples = 4", "samples = 0"), "sweep.samples"),
+                                         (("seed = 1", "seed = 1\nspeed = 3"), "sweep.speed"),
+                                         (("wind_speed_mps = { uniform = [0.0, 2.0] }", "gusts = { uniform = [0, 1] }"),
+                                          "vary.gusts"),
+                                         (("{ uniform = [0.8, 1.2] }", "{ uniform = [1.2, 0.8] }"),
+                                          "vary.thermal_strength_scale")])
+def test_bad_sweep_files_are_named(tmp_path, capsys, edit, field):
+    text = SMOKE.read_text().replace(*edit).replace('base = "../checks/one_thermal.toml"',
+                                                    f'base = "{SMOKE.parent.parent / "checks" / "one_thermal.toml"}"')
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(text)
+    assert main(["batch", str(sweep), "-o", str(tmp_path / "out")]) == 2
+    assert field in capsys.readouterr().err
