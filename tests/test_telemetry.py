@@ -3,7 +3,7 @@ run killed mid-write."""
 from __future__ import annotations
 
 import json
-import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -30,6 +30,12 @@ def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("telemetry")
     assert main(["fly", str(RUNS / "checks" / "one_thermal.toml"), "-o", str(out), "--seed", "3"]) == 0
     return out, json.loads((out / "summary.json").read_text()), read_tracks(out / "tracks.npz")
+
+
+def rerun_cli() -> str:
+    """The rerun executable installed with rerun-sdk next to this interpreter (PATH may lack it, e.g. pyenv)."""
+    beside = Path(sys.executable).parent / "rerun"
+    return str(beside) if beside.exists() else (shutil.which("rerun") or "rerun")
 
 
 def messages(path: Path, topic: str):
@@ -101,7 +107,7 @@ def test_rrd_holds_the_expected_entities_and_rows(run):
                    "/height_vs_arc/planned/g1", "/height_vs_arc/flown/g1"):
         assert rows[static] >= 1
     assert rows["/events"] >= 3
-    verify = subprocess.run(["rerun", "rrd", "verify", str(out / "flight.rrd")], capture_output=True, text=True)
+    verify = subprocess.run([rerun_cli(), "rrd", "verify", str(out / "flight.rrd")], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
 
 
