@@ -114,21 +114,21 @@ def route_problems_in(document: dict) -> list[str]:
     return lines
 
 
-def _finite_or_null(value):
+def finite_or_null(value):
     """Strict JSON has no infinity: an unbounded value (a cusp's curvature, say) is written as null."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
-        return {k: _finite_or_null(v) for k, v in value.items()}
+        return {k: finite_or_null(v) for k, v in value.items()}
     if isinstance(value, list):
-        return [_finite_or_null(v) for v in value]
+        return [finite_or_null(v) for v in value]
     return value
 
 
 def write_plan(document: dict, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(_finite_or_null(document), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    path.write_text(json.dumps(finite_or_null(document), indent=2, allow_nan=False) + "\n", encoding="utf-8")
     return path
 
 

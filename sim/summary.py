@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-import math
 from importlib.metadata import version
 from pathlib import Path
 
@@ -10,6 +9,7 @@ import numpy as np
 
 from planner.scenario import Scenario
 from planner.aircraft_data import load_polar
+from planner.plan import finite_or_null
 from sim.energy import PlanEnergyModel, TurnAwareModel
 from sim.flight import GliderFlight
 
@@ -83,19 +83,9 @@ def mission_summary(scenario: Scenario, document: dict, flights: list[GliderFlig
 def write_summary(summary: dict, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    clean = json.loads(json.dumps(summary, default=float), parse_constant=lambda c: None)
-    path.write_text(json.dumps(_finite(clean), indent=2) + "\n", encoding="utf-8")
+    clean = json.loads(json.dumps(summary, default=float))          # numpy numbers -> plain floats
+    path.write_text(json.dumps(finite_or_null(clean), indent=2, allow_nan=False) + "\n", encoding="utf-8")
     return path
-
-
-def _finite(value):
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite(v) for v in value]
-    return value
 
 
 def summary_table(summary: dict) -> list[str]:
