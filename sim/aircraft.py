@@ -80,11 +80,30 @@ def set_initial_state(fdm, s: InitialState, alpha_deg: float | None = None) -> N
     fdm.run_ic()
 
 
+def property_nodes(fdm, *names: str) -> tuple:
+    """JSBSim property nodes for the names: writing through a node costs 0.06 us where ``fdm[name] = value``
+    costs 0.38 us, which adds up in a 120 Hz loop. Callers keep the nodes as long as they keep the fdm."""
+    manager = fdm.get_property_manager()
+    return tuple(manager.get_node(name) for name in names)
+
+
+class AirWriter:
+    """Writes the air motion at the aircraft every step: updraft positive up (JSBSim's wind-down is negative
+    for rising air) and the horizontal wind."""
+
+    def __init__(self, fdm):
+        self.down, self.east, self.north = property_nodes(fdm, "atmosphere/wind-down-fps", "atmosphere/wind-east-fps",
+                                                          "atmosphere/wind-north-fps")
+
+    def set(self, updraft_mps: float, wind_east_mps: float = 0.0, wind_north_mps: float = 0.0) -> None:
+        self.down.set_double_value(-mps_to_fps(updraft_mps))
+        self.east.set_double_value(mps_to_fps(wind_east_mps))
+        self.north.set_double_value(mps_to_fps(wind_north_mps))
+
+
 def set_air(fdm, updraft_mps: float, wind_east_mps: float = 0.0, wind_north_mps: float = 0.0) -> None:
-    """Air motion at the aircraft: updraft positive up (JSBSim's wind-down is negative for rising air)."""
-    fdm["atmosphere/wind-down-fps"] = -mps_to_fps(updraft_mps)
-    fdm["atmosphere/wind-east-fps"] = mps_to_fps(wind_east_mps)
-    fdm["atmosphere/wind-north-fps"] = mps_to_fps(wind_north_mps)
+    """One-off ``AirWriter.set`` (loops should keep an AirWriter)."""
+    AirWriter(fdm).set(updraft_mps, wind_east_mps, wind_north_mps)
 
 
 @dataclass(frozen=True)

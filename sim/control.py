@@ -8,6 +8,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sim.aircraft import property_nodes
+from sim.units import FPS
+
 
 @dataclass
 class Pid:
@@ -71,6 +74,7 @@ class InnerLoops:
         self.speed = Pid(g.speed_kp_rad_per_mps, g.speed_ki_rad_per_m, 0.0, 0.3)
         self.pitch = Pid(g.pitch_kp_per_rad, 0.0, g.pitch_kd_per_rad_s, 0.0)
         self.elevator_trim, self.pitch_trim = elevator_trim, pitch_trim_rad
+        self._outputs = None                 # (fdm, its command nodes), fetched on the first step
 
     @classmethod
     def after_trim(cls, fdm, aircraft: str, elevator_trim: float) -> "InnerLoops":
@@ -79,8 +83,6 @@ class InnerLoops:
 
     def step(self, fdm, bank_cmd_rad: float, airspeed_cmd_mps: float, dt: float) -> dict:
         """Read the state, write the three surface commands; returns them (for logging)."""
-        from sim.units import FPS
-
         phi, p = fdm["attitude/phi-rad"], fdm["velocities/p-rad_sec"]
         beta = fdm["aero/beta-rad"]
         speed = fdm["velocities/vtrue-fps"] * FPS
@@ -90,9 +92,13 @@ class InnerLoops:
         # too slow -> lower the pitch command; nose above the command or rising -> push (+elevator)
         pitch_cmd = self.pitch_trim - self.speed.step(airspeed_cmd_mps - speed, 0.0, dt)
         elevator = _clip(self.elevator_trim + self.pitch.step(theta - pitch_cmd, -thetadot, dt))
-        fdm["fcs/aileron-cmd-norm"] = aileron
-        fdm["fcs/rudder-cmd-norm"] = rudder
-        fdm["fcs/elevator-cmd-norm"] = elevator
+        if self._outputs is None or self._outputs[0] is not fdm:
+            self._outputs = (fdm, property_nodes(fdm, "fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
+                                                 "fcs/elevator-cmd-norm"))
+        out_aileron, out_rudder, out_elevator = self._outputs[1]
+        out_aileron.set_double_value(aileron)
+        out_rudder.set_double_value(rudder)
+        out_elevator.set_double_value(elevator)
         return {"aileron": aileron, "rudder": rudder, "elevator": elevator}
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.scenario import Scenario
-from sim.aircraft import InitialState, new_fdm, set_air
+from sim.aircraft import AirWriter, InitialState, new_fdm, set_air
 from sim.autopilot import (ClimbMonitor, circle_geometry, circling_radius, guidance_gains, lateral_bank,
                            thermal_gains)
 from sim.control import InnerLoops
@@ -118,6 +118,8 @@ class _Pilot:
         trim = trim_glider(self.fdm, InitialState(height, self.speed, self.glider.heading_deg, lat_deg=lat,
                                                   lon_deg=lon))
         self.loops = InnerLoops.after_trim(self.fdm, self.scenario.aircraft, trim.elevator)
+        self.air_writer = AirWriter(self.fdm)
+        self.wind_east, self.wind_north = float(wind[0]), float(wind[1])
         self.result.start_height_m = height
 
     # --- one step ------------------------------------------------------------------------------------
@@ -131,7 +133,7 @@ class _Pilot:
         x, y = self.frame.to_local(lat, lon)
         here = complex(x, y)
         updraft = self.air.updraft_at(x, y, height)
-        set_air(fdm, updraft, self.air.wind[0], self.air.wind[1])
+        self.air_writer.set(updraft, self.wind_east, self.wind_north)
         ground = complex(fdm["velocities/v-east-fps"], fdm["velocities/v-north-fps"]) * FPS
         self._count += 1
         if self._count % self._guidance_every == 0:           # outer loop at guidance_hz, inner loops every step
