@@ -17,6 +17,7 @@ from sim.aircraft import InitialState, new_fdm, set_air  # noqa: E402
 from sim.control import InnerLoops  # noqa: E402
 from sim.thermals import ThermalField, ThermalSpec  # noqa: E402
 from sim.trim import trim_glider  # noqa: E402
+from sim.units import FT  # noqa: E402
 
 STEPS = 60_000          # 500 simulated seconds at 120 Hz
 AIRCRAFT = "coopsoar-uav"
@@ -38,7 +39,7 @@ def steps_per_second(with_loops: bool, with_field: bool) -> float:
         if with_field:
             x = fdm["position/distance-from-start-lon-mt"]
             y = fdm["position/distance-from-start-lat-mt"]
-            set_air(fdm, air.updraft_at(x, y, fdm["position/h-agl-ft"] * 0.3048))
+            set_air(fdm, air.updraft_at(x, y, fdm["position/h-agl-ft"] * FT))
         if with_loops:
             loops.step(fdm, 0.0, 12.0, dt)
         fdm.run()

@@ -11,7 +11,7 @@ from pathlib import Path
 os.environ.setdefault("JSBSIM_DEBUG", "0")      # before the import: no banner
 import jsbsim  # noqa: E402
 
-from sim.units import FPS, FT, KT, m_to_ft, mps_to_fps  # noqa: E402
+from sim.units import FPS, FT, m_to_ft, mps_to_fps  # noqa: E402
 
 from planner.aircraft_data import AIRCRAFT_DIR as PROJECT_AIRCRAFT  # noqa: E402
 from planner.scenario import DEFAULT_AIRCRAFT  # noqa: E402
@@ -137,6 +137,3 @@ def read_state(fdm) -> State:
         v_east_mps=fdm["velocities/v-east-fps"] * FPS, v_north_mps=fdm["velocities/v-north-fps"] * FPS,
     )
 
-
-def calibrated_airspeed_mps(fdm) -> float:
-    return fdm["velocities/vc-kts"] * KT

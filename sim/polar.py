@@ -17,15 +17,13 @@ import numpy as np
 from sim.aircraft import InitialState, new_fdm, read_state
 from sim.control import InnerLoops
 from sim.trim import trim_glider
-from sim.units import FT
+from sim.units import FT, FT2, LBF, SLUG_FT3
 
 ALTITUDE_M = 500.0              # measured at this height above a sea-level field, ISA
 SETTLE_S = 15.0
 MEASURE_S = 15.0
 TURN_BANKS_DEG = (15.0, 30.0, 45.0)
 DEFAULT_BANK_LIMIT_DEG = 30.0
-LBF = 4.448222                  # N per pound-force
-FT2 = FT * FT
 
 
 @dataclass(frozen=True)
@@ -69,7 +67,7 @@ def _wing(aircraft: str) -> tuple[float, float, float]:
     fdm = new_fdm(aircraft)
     fdm["ic/h-agl-ft"] = ALTITUDE_M / FT
     fdm.run_ic()
-    rho = fdm["atmosphere/rho-slugs_ft3"] * 515.379
+    rho = fdm["atmosphere/rho-slugs_ft3"] * SLUG_FT3
     return fdm["inertia/weight-lbs"] * LBF, fdm["metrics/Sw-sqft"] * FT2, rho
 
 

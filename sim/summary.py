@@ -13,8 +13,6 @@ from planner.plan import finite_or_null
 from sim.energy import PlanEnergyModel, TurnAwareModel
 from sim.flight import GliderFlight
 
-WALL_CLOCK_FIELDS = ("wall_time_s",)
-
 
 def cruise_energy(records: dict) -> dict:
     """Height budget of the cruise (everything but circling): the loss flown, the lift the air gave on the way

@@ -23,11 +23,6 @@ class Trim:
     residual: float            # largest |udot|, |wdot| (ft/s^2) or |qdot| (rad/s^2) left
     converged: bool
 
-    @property
-    def sink_mps_per_mps(self) -> float:
-        """Sink rate per unit airspeed, -sin(gamma)."""
-        return -float(np.sin(np.radians(self.gamma_deg)))
-
 
 def _residuals(fdm, state: InitialState, x) -> np.ndarray:
     alpha, gamma, elevator = x

@@ -35,9 +35,6 @@ class VspProblem:
     def n_v(self) -> int:
         return len(self.energy)
 
-    def is_thermal(self, j: int) -> bool:
-        return j >= self.n_ip
-
     @property
     def penalty(self) -> float:
         """P_U of eq. 2.4.11: more than all the energy the team could ever have."""

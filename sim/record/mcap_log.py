@@ -24,8 +24,6 @@ from sim.flight import MODES, RECORD_FIELDS
 from sim.record.schemas import SCHEMAS, schema_bytes
 
 CHUNK_BYTES = 256 * 1024
-PER_GLIDER = {"state": "coopsoar.GliderState", "energy": "coopsoar.Energy", "pose": "foxglove.PoseInFrame",
-              "tf": "foxglove.FrameTransform", "fix": "foxglove.LocationFix", "events": "foxglove.Log"}
 LOG_LEVEL = {"landed_out": 4, "diverged": 5, "timeout": 4, "interest_point_missed": 3}
 
 

@@ -9,7 +9,6 @@ TIME = {"type": "object", "properties": {"sec": INTEGER, "nsec": INTEGER}}
 VECTOR3 = {"type": "object", "properties": {"x": NUMBER, "y": NUMBER, "z": NUMBER}}
 QUATERNION = {"type": "object", "properties": {"x": NUMBER, "y": NUMBER, "z": NUMBER, "w": NUMBER}}
 POSE = {"type": "object", "properties": {"position": VECTOR3, "orientation": QUATERNION}}
-COLOR = {"type": "object", "properties": {"r": NUMBER, "g": NUMBER, "b": NUMBER, "a": NUMBER}}
 
 
 def _obj(title: str, properties: dict) -> dict:
