@@ -157,3 +157,37 @@ def test_sigterm_closes_the_mcap_cleanly(tmp_path):
     with open(tmp_path / "flight.mcap", "rb") as f:
         summary = make_reader(f, validate_crcs=True).get_summary()
     assert summary.statistics.message_count > 1000
+
+
+def test_rerun_connect_streams_to_a_live_receiver_and_still_saves(tmp_path):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    live = tmp_path / "live.rrd"
+    receiver = subprocess.Popen([rerun_cli(), "--save", str(live), "--port", str(port)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30
+        while True:                                        # wait until the receiver listens
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+                break
+            except OSError:
+                assert time.monotonic() < deadline and receiver.poll() is None
+                time.sleep(0.1)
+        out = tmp_path / "run"
+        assert main(["fly", str(RUNS / "checks" / "one_thermal.toml"), "-o", str(out), "--rerun", "connect",
+                     f"rerun+http://127.0.0.1:{port}/proxy"]) == 0
+        time.sleep(1.0)
+    finally:
+        receiver.send_signal(signal.SIGINT)
+        receiver.wait(timeout=30)
+    steps = len(read_tracks(out / "tracks.npz")["g1"]["t"])
+    for path in (live, out / "flight.rrd"):                # the viewer side and the file both hold the flight
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            chunks = list(rerun.chunk.RrdReader(str(path)).stream())
+        rows = sum(c.num_rows for c in chunks if c.entity_path == "/plots/height/g1")
+        assert rows == steps

@@ -22,6 +22,7 @@ from sim.flight import RECORD_FIELDS
 from sim.record.mcap_log import planned_route_3d
 
 LIVE_FLUSH_S = 5.0
+VIEWER_PORT = 9876
 SERIES = ("height", "planned_height", "energy_error", "airspeed", "bank", "climb")
 COLUMN = {name: k for k, name in enumerate(RECORD_FIELDS)}
 
@@ -47,12 +48,14 @@ class RerunRecorder:
         self.rec.set_log_time_enabled(False)
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.rec.save(self.path, default_blueprint=blueprint())
         self.flush_every = LIVE_FLUSH_S if live else float("inf")
-        if live[:1] == ("spawn",):
-            self.rec.spawn(default_blueprint=blueprint())
+        sinks = [rr.FileSink(str(self.path))]
+        if live[:1] == ("spawn",):                       # a viewer of our own, then stream to it as well
+            rr.spawn(port=VIEWER_PORT, connect=False, recording=self.rec)
+            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
         elif live[:1] == ("connect",):
-            self.rec.connect_grpc(live[1], default_blueprint=blueprint())
+            sinks.append(rr.GrpcSink(live[1]))
+        self.rec.set_sinks(*sinks, default_blueprint=blueprint())   # the file always, a viewer when asked
         self.energy = {g["id"]: PlanEnergyModel(scenario, g) for g in document["epp"]["gliders"]}
         self.start_height = {g.id: (g.altitude_m or 0.0) for g in scenario.gliders}
         self.rows: dict[str, list] = {g: [] for g in gliders}
