@@ -437,17 +437,33 @@ def _acceptable(program: _Program, x: np.ndarray, reference_length: float) -> bo
 
 
 def optimise_route(problem: RouteProblem, glider_id: str = "") -> GliderRoute:
-    """Least-arc-length PH route of one glider (3.4.7 s.t. 3.4.2-3.4.6); see the module docstring."""
+    """Least-cost PH route of one glider (3.4.7 s.t. 3.4.2-3.4.6); see the module docstring.
+
+    Each attempt of ATTEMPTS (more samples, more margin) starts from the Hermite interpolants and, when the last
+    attempt's route was not certified, also from that route; the first certified route wins, else the least bad."""
     iterations, best = 0, None
     for samples, margin in ATTEMPTS:
         program = _Program(problem, samples, margin)
-        x, nit, message = _solve(program, program.x0)
-        iterations += nit
-        curves = program.curves(x)
-        checked = _violations(problem, curves)
-        best = (x, curves, checked, message)
-        if not any(found for _, found in checked):
-            break
+        for x0 in [program.x0] + ([best[0]] if best is not None else []):
+            x, nit, message = _solve(program, x0)
+            iterations += nit
+            curves = program.curves(x)
+            checked = _violations(problem, curves)
+            candidate = (x, curves, checked, message)
+            if best is None or _badness(checked) < _badness(best[2]):
+                best = candidate
+            if _badness(checked) == 0.0:
+                return _route(problem, glider_id, best, iterations)
+    return _route(problem, glider_id, best, iterations)
+
+
+def _badness(checked) -> float:
+    """Sum of the relative sizes of all violations (0 for a certified route)."""
+    return sum(v.value / v.limit - 1.0 if math.isfinite(v.value) else math.inf
+               for _, found in checked for v in found)
+
+
+def _route(problem: RouteProblem, glider_id: str, best, iterations: int) -> GliderRoute:
     _, curves, checked, message = best
     legs = tuple(Leg(problem.ids[j], problem.ids[j + 1], curve, abs(problem.points[j + 1] - problem.points[j]),
                      upper, tuple(found)) for j, (curve, (upper, found)) in enumerate(zip(curves, checked)))
