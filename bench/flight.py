@@ -12,10 +12,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from planner.epp import plan_routes  # noqa: E402
-from planner.plan import plan_document  # noqa: E402
+from planner.plan import plan_scenario  # noqa: E402
 from planner.scenario import load_scenario  # noqa: E402
-from planner.vsp import plan_visits  # noqa: E402
 from sim.aircraft import InitialState, new_fdm  # noqa: E402
 from sim.flight import fly_plan  # noqa: E402
 from sim.thermals import ThermalField  # noqa: E402
@@ -46,9 +44,7 @@ def recorder_overhead(scenario, document, air, folder: Path) -> list[tuple]:
         if name in ("rerun", "both"):
             recorders.append(RerunRecorder(folder / "b.rrd", scenario, document, 0, air))
         started = time.perf_counter()
-        flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
-        for recorder in recorders:
-            recorder.close()
+        flights = fly_plan(scenario, document, air, recorders=tuple(recorders))     # closes the recorders
         wall = time.perf_counter() - started
         sim_min = sum(float(f.records["t"][-1]) for f in flights) / 60.0
         per_minute = [r.path.stat().st_size / sim_min / 1e6 for r in recorders]
@@ -60,7 +56,7 @@ def recorder_overhead(scenario, document, air, folder: Path) -> list[tuple]:
 
 def main() -> None:
     scenario = load_scenario(SCENARIO)
-    document = plan_document(scenario, visits := plan_visits(scenario), "auto", plan_routes(scenario, visits))
+    document = plan_scenario(scenario)
     air = ThermalField.from_scenario(SCENARIO)
     rows = []
     for glider in document["epp"]["gliders"]:

@@ -33,9 +33,7 @@ def explain_infeasible(scenario: Scenario) -> str:
 
 
 def vsp_section(scenario: Scenario, plan: VisitPlan) -> dict:
-    """The ``vsp`` section of plan.json."""
-    if not plan.feasible:
-        raise InfeasibleScenario(explain_infeasible(scenario))
+    """The ``vsp`` section of plan.json (of a feasible plan: ``plan_scenario`` checks)."""
     waypoints = scenario.waypoints
     gliders = []
     for glider, seq, cost in zip(scenario.gliders, plan.sequences, plan.costs):
@@ -91,6 +89,26 @@ def epp_section(scenario: Scenario, routes: RoutePlan) -> dict:
     return {"gliders": gliders, "kappa_max": routes.kappa_max, "feasible": routes.feasible,
             "energy_model": scenario.planner.energy_model,
             "stats": {"time_s": routes.time_s, "iterations": routes.iterations}}
+
+
+def plan_scenario(scenario: Scenario, solver: str = "auto", vsp_only: bool = False) -> dict:
+    """Plan a scenario (VSP, then EPP unless ``vsp_only``) into its plan document; raises InfeasibleScenario
+    when no joint visitation plan exists. Routes that break a constraint are left in the document, flagged."""
+    from planner.epp import plan_routes
+    from planner.vsp import plan_visits
+
+    visit_plan = plan_visits(scenario, solver)
+    if not visit_plan.feasible:
+        raise InfeasibleScenario(explain_infeasible(scenario))
+    routes = None if vsp_only else plan_routes(scenario, visit_plan)
+    return plan_document(scenario, visit_plan, solver, routes)
+
+
+def require_flyable(document: dict) -> None:
+    """Raise InfeasibleScenario unless every route of the document meets its constraints."""
+    problems = route_problems_in(document)
+    if problems:
+        raise InfeasibleScenario("the plan's routes break constraints: " + "; ".join(problems))
 
 
 def plan_document(scenario: Scenario, plan: VisitPlan, solver: str, routes: RoutePlan | None = None) -> dict:

@@ -183,45 +183,23 @@ def _pct(predicted: float, flown: float) -> float:
 
 
 def _fly(task: Task) -> dict:
-    from planner.epp import plan_routes
-    from planner.plan import InfeasibleScenario, explain_infeasible, plan_document, route_problems_in, write_plan
-    from planner.vsp import plan_visits
+    from planner.plan import plan_scenario, require_flyable, write_plan
     from sim.flight import fly_plan
+    from sim.record import open_recorders
     from sim.summary import mission_summary, write_summary
     from sim.thermals import ThermalField
 
     scenario = load_scenario(task.scenario_path)
     air = ThermalField.from_scenario(task.scenario_path)
-    visits = plan_visits(scenario)
-    if not visits.feasible:
-        raise InfeasibleScenario(explain_infeasible(scenario))
-    document = plan_document(scenario, visits, "auto", plan_routes(scenario, visits))
-    if route_problems_in(document):
-        raise InfeasibleScenario("; ".join(route_problems_in(document)))
+    document = plan_scenario(scenario)
+    require_flyable(document)
     folder = Path(task.folder)
     write_plan(document, folder / "plan.json")
-    recorders = _recorders(task, scenario, document, air)
-    try:
-        flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
-    finally:
-        for recorder in recorders:
-            recorder.close()
+    recorders = open_recorders(folder, scenario, document, 0, task.scenario_path, air, task.record)
+    flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
     summary = mission_summary(scenario, document, flights, 0)
     write_summary(summary, folder / "summary.json")
     return summary
-
-
-def _recorders(task: Task, scenario, document, air) -> list:
-    if task.record == "none":
-        return []
-    from sim.record.mcap_log import McapRecorder
-
-    recorders = [McapRecorder(Path(task.folder) / "flight.mcap", scenario, document, 0, task.scenario_path, air)]
-    if task.record == "all":
-        from sim.record.rerun_log import RerunRecorder
-
-        recorders.append(RerunRecorder(Path(task.folder) / "flight.rrd", scenario, document, 0, air))
-    return recorders
 
 
 # --- results ---------------------------------------------------------------------------------------------

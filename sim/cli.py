@@ -13,11 +13,10 @@ import sys
 import threading
 from pathlib import Path
 
-from planner.epp import plan_routes
-from planner.plan import (InfeasibleScenario, explain_infeasible, load_plan, plan_document, route_problems_in,
+from planner.plan import (InfeasibleScenario, load_plan, plan_scenario, require_flyable, route_problems_in,
                           summary_lines, write_plan)
 from planner.scenario import ScenarioError, load_scenario
-from planner.vsp import SOLVERS, plan_visits
+from planner.vsp import SOLVERS
 from sim.aircraft import AircraftError
 
 EXIT_BAD_INPUT = 2
@@ -25,17 +24,9 @@ EXIT_INFEASIBLE = 3
 EXIT_FLIGHT_FAILED = 4
 
 
-def _make_plan(scenario, solver: str, vsp_only: bool = False) -> dict:
-    visit_plan = plan_visits(scenario, solver)
-    if not visit_plan.feasible:
-        raise InfeasibleScenario(explain_infeasible(scenario))
-    routes = None if vsp_only else plan_routes(scenario, visit_plan)
-    return plan_document(scenario, visit_plan, solver, routes)
-
-
 def _plan(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    document = _make_plan(scenario, args.solver, args.vsp_only)
+    document = plan_scenario(scenario, args.solver, args.vsp_only)
     out = Path(args.output) if args.output else Path("out") / scenario.name / "plan.json"
     write_plan(document, out)
     print("\n".join(summary_lines(document)))
@@ -52,24 +43,26 @@ def _plan(args: argparse.Namespace) -> int:
 
 def _fly(args: argparse.Namespace) -> int:
     from sim.flight import fly_plan
+    from sim.record import open_recorders
     from sim.summary import mission_summary, summary_table, write_summary
     from sim.thermals import ThermalField
     from sim.tracks import write_tracks
 
+    mode = args.rerun[0]
+    if mode not in ("save", "spawn", "connect", "off") or (mode == "connect") != (len(args.rerun) == 2) \
+            or (mode != "connect" and len(args.rerun) != 1):
+        print(f"error: --rerun {' '.join(args.rerun)}: give save, spawn, connect ADDR or off", file=sys.stderr)
+        return EXIT_BAD_INPUT
     scenario = load_scenario(args.scenario)
     air = ThermalField.from_scenario(args.scenario)
-    document = load_plan(args.plan, scenario) if args.plan else _make_plan(scenario, "auto")
-    problems = route_problems_in(document)
-    if problems:
-        raise InfeasibleScenario("the plan's routes break constraints: " + "; ".join(problems))
+    document = load_plan(args.plan, scenario) if args.plan else plan_scenario(scenario)
+    require_flyable(document)
     out = Path(args.output) if args.output else Path("out") / scenario.name
     write_plan(document, out / "plan.json")
-    recorders = _recorders(args, scenario, document, air, out)
-    try:
-        flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
-    finally:                                 # exceptions, Ctrl-C and (see main) SIGTERM all close the files
-        for recorder in recorders:
-            recorder.close()
+    live = tuple(args.rerun) if mode in ("spawn", "connect") else ()
+    recorders = open_recorders(out, scenario, document, args.seed, args.scenario, air,
+                               "mcap" if mode == "off" else "all", live)
+    flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
     summary = mission_summary(scenario, document, flights, args.seed)
     write_summary(summary, out / "summary.json")
     write_tracks(flights, out / "tracks.npz")
@@ -79,18 +72,6 @@ def _fly(args: argparse.Namespace) -> int:
 
     print(f"wrote {build_report(out, args.scenario)[1]}")
     return 0 if all(f.outcome == "goal" for f in flights) else EXIT_FLIGHT_FAILED
-
-
-def _recorders(args, scenario, document, air, out: Path) -> list:
-    from sim.record.mcap_log import McapRecorder
-
-    recorders = [McapRecorder(out / "flight.mcap", scenario, document, args.seed, args.scenario, air)]
-    if args.rerun[0] != "off":
-        from sim.record.rerun_log import RerunRecorder
-
-        live = tuple(args.rerun) if args.rerun[0] in ("spawn", "connect") else ()
-        recorders.append(RerunRecorder(out / "flight.rrd", scenario, document, args.seed, air, live))
-    return recorders
 
 
 def _batch(args: argparse.Namespace) -> int:
@@ -205,10 +186,6 @@ def _terminate(signum, frame):
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if getattr(args, "rerun", ["save"])[0] not in ("save", "spawn", "connect", "off") or \
-            (args.command == "fly" and args.rerun[0] == "connect" and len(args.rerun) != 2):
-        print(f"error: --rerun {' '.join(args.rerun)}: give save, spawn, connect ADDR or off", file=sys.stderr)
-        return EXIT_BAD_INPUT
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
     try:

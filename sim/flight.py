@@ -278,18 +278,23 @@ class _Pilot:
 def fly_plan(scenario: Scenario, document: dict, air: ThermalField, config: FlightConfig = FlightConfig(),
              recorders: tuple = ()) -> list[GliderFlight]:
     """Fly every glider of a plan, each in its own JSBSim instance, stepped in lockstep so that what the
-    recorders receive is in time order."""
-    frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
-    pilots = [_Pilot(scenario, g, air, frame, config, recorders) for g in document["epp"]["gliders"]]
-    limits = [p.timeout_s() for p in pilots]
-    active = list(range(len(pilots)))
-    while active:
-        for k in list(active):
-            pilot = pilots[k]
-            started = time.perf_counter()
-            t = pilot.fdm["simulation/sim-time-sec"]
-            flying = t < limits[k] and pilot.step(t)
-            pilot.result.wall_time_s += time.perf_counter() - started
-            if not flying:
-                active.remove(k)
-    return [p.finish() for p in pilots]
+    recorders receive is in time order. The recorders are closed on every path out (exceptions, Ctrl-C, and
+    SIGTERM, which ``soar`` turns into SystemExit)."""
+    try:
+        frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
+        pilots = [_Pilot(scenario, g, air, frame, config, recorders) for g in document["epp"]["gliders"]]
+        limits = [p.timeout_s() for p in pilots]
+        active = list(range(len(pilots)))
+        while active:
+            for k in list(active):
+                pilot = pilots[k]
+                started = time.perf_counter()
+                t = pilot.fdm["simulation/sim-time-sec"]
+                flying = t < limits[k] and pilot.step(t)
+                pilot.result.wall_time_s += time.perf_counter() - started
+                if not flying:
+                    active.remove(k)
+        return [p.finish() for p in pilots]
+    finally:
+        for recorder in recorders:
+            recorder.close()
