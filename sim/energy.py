@@ -3,6 +3,7 @@ planned glide ratio over the planned arc length, with each planned thermal gain 
 from __future__ import annotations
 
 import bisect
+import math
 
 import numpy as np
 
@@ -11,6 +12,27 @@ from planner.ph.quintic import PHQuintic
 from planner.scenario import Scenario
 
 G = 9.80665
+
+
+def start_height_m(scenario: Scenario, glider) -> float:
+    """Height above ground at the start: altitude_m, or the height a range of energy_m needs at the planned
+    glide ratio, on top of the reserve."""
+    if glider.altitude_m is not None:
+        return glider.altitude_m
+    return scenario.planner.reserve_m + glider.energy_m / scenario.planner.glide_ratio
+
+
+class HeldProgress:
+    """Planned arc length s reached by each glider: the latest record's, held through circling (where the
+    records carry NaN, the glider being off the route at a thermal)."""
+
+    def __init__(self):
+        self.s: dict[str, float] = {}
+
+    def update(self, glider: str, s: float) -> float:
+        if math.isfinite(s):
+            self.s[glider] = s
+        return self.s.get(glider, 0.0)
 
 
 def planned_gain(scenario: Scenario, thermal_id: str) -> float:

@@ -20,7 +20,7 @@ from sim.aircraft import AirWriter, InitialState, new_fdm, set_air
 from sim.autopilot import (ClimbMonitor, circle_geometry, circling_radius, guidance_gains, lateral_bank,
                            thermal_gains)
 from sim.control import InnerLoops
-from sim.energy import planned_gain
+from sim.energy import planned_gain, start_height_m
 from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
 from sim.route import PlannedRoute
 from sim.thermals import ThermalField
@@ -111,8 +111,7 @@ class _Pilot:
     def _start_fdm(self) -> None:
         lat, lon, _ = self.frame.to_geodetic(*self.glider.start)
         self.fdm = new_fdm(self.scenario.aircraft, self.config.dt)
-        height = self.glider.altitude_m if self.glider.altitude_m is not None else \
-            self.scenario.planner.reserve_m + self.glider.energy_m / self.scenario.planner.glide_ratio
+        height = start_height_m(self.scenario, self.glider)
         wind = self.air.wind
         set_air(self.fdm, self.air.updraft_at(*self.glider.start, height), wind[0], wind[1])   # before run_ic
         trim = trim_glider(self.fdm, InitialState(height, self.speed, self.glider.heading_deg, lat_deg=lat,

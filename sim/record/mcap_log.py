@@ -19,7 +19,7 @@ import orjson
 from mcap.writer import CompressionType, Writer
 
 from planner.ph import bernstein
-from sim.energy import PlanEnergyModel
+from sim.energy import HeldProgress, PlanEnergyModel, start_height_m
 from sim.flight import MODES, RECORD_FIELDS
 from sim.record.schemas import SCHEMAS, schema_bytes
 
@@ -58,8 +58,8 @@ class McapRecorder:
         self.schemas = {name: self.writer.register_schema(name, "jsonschema", schema_bytes(name)) for name in SCHEMAS}
         self.channels: dict[str, int] = {}
         self.energy = {g["id"]: PlanEnergyModel(scenario, g) for g in document["epp"]["gliders"]}
-        self.last_s: dict[str, float] = {}
-        self.start_height = {g.id: None for g in scenario.gliders}
+        self.progress = HeldProgress()
+        self.start_height = {g.id: start_height_m(scenario, g) for g in scenario.gliders}
         self._closed = False
         self._metadata(scenario, seed, scenario_file, document)
         self._scene(scenario, document, air)
@@ -87,7 +87,7 @@ class McapRecorder:
         """Routes (line strips at the planned heights), thermal cylinders and interest-point cubes."""
         entities = []
         for g in document["epp"]["gliders"]:
-            points = _route_points(g, self.energy[g["id"]], scenario.glider(g["id"]))
+            points = _route_points(g, self.energy[g["id"]], self.start_height[g["id"]])
             entities.append({"timestamp": stamp(0), "frame_id": "world", "id": f"route/{g['id']}",
                              "lifetime": stamp(0), "frame_locked": False, "metadata": [],
                              "lines": [{"type": 0, "pose": _identity(), "thickness": 2.0, "scale_invariant": True,
@@ -114,13 +114,10 @@ class McapRecorder:
     def record(self, glider: str, row: tuple) -> None:
         state = dict(zip(RECORD_FIELDS, row))
         t = state["t"]
-        if self.start_height[glider] is None:
-            self.start_height[glider] = state["height_m"]
         state["mode_code"] = int(state["mode"])
         state["mode"] = MODES[int(state["mode"])]
         state["leg"] = int(state["leg"])
-        s = state["s_m"] if math.isfinite(state["s_m"]) else self.last_s.get(glider, 0.0)
-        self.last_s[glider] = s
+        s = self.progress.update(glider, state["s_m"])
         base = f"/glider/{glider}/"
         self._write(base + "state", "coopsoar.GliderState", t, state)
         predicted = self.energy[glider].predicted_loss_at(s)
@@ -165,8 +162,8 @@ def planned_route_3d(epp_glider: dict, model: PlanEnergyModel, start_height: flo
     return np.array(rows)
 
 
-def _route_points(epp_glider: dict, model: PlanEnergyModel, glider) -> list[dict]:
-    route = planned_route_3d(epp_glider, model, glider.altitude_m or 0.0)
+def _route_points(epp_glider: dict, model: PlanEnergyModel, start_height: float) -> list[dict]:
+    route = planned_route_3d(epp_glider, model, start_height)
     return [{"x": x, "y": y, "z": z} for x, y, z, _ in route.tolist()]
 
 

@@ -9,7 +9,6 @@ wall-clock timeline: the same run gives the same recording.
 """
 from __future__ import annotations
 
-import math
 import uuid
 from pathlib import Path
 
@@ -17,7 +16,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from sim.energy import PlanEnergyModel
+from sim.energy import HeldProgress, PlanEnergyModel, start_height_m
 from sim.flight import RECORD_FIELDS
 from sim.record.mcap_log import planned_route_3d
 
@@ -57,11 +56,11 @@ class RerunRecorder:
             sinks.append(rr.GrpcSink(live[1]))
         self.rec.set_sinks(*sinks, default_blueprint=blueprint())   # the file always, a viewer when asked
         self.energy = {g["id"]: PlanEnergyModel(scenario, g) for g in document["epp"]["gliders"]}
-        self.start_height = {g.id: (g.altitude_m or 0.0) for g in scenario.gliders}
-        self.rows: dict[str, list] = {g: [] for g in gliders}
-        self.all_rows: dict[str, list] = {g: [] for g in gliders}
+        self.start_height = {g.id: start_height_m(scenario, g) for g in scenario.gliders}
+        self.rows: dict[str, list] = {g: [] for g in gliders}      # every row; the tracks are drawn from them
+        self.sent: dict[str, int] = {g: 0 for g in gliders}        # rows already sent as columns
         self.events: list[tuple[float, str]] = []
-        self.last_s: dict[str, float] = {}
+        self.progress = HeldProgress()
         self.flushed_at = 0.0
         self._closed = False
         self._static(scenario, document, air)
@@ -89,14 +88,11 @@ class RerunRecorder:
                                                                           colors=[[30, 100, 230]]), static=True)
 
     def record(self, glider: str, row: tuple) -> None:
-        s = row[COLUMN["s_m"]]
-        s = s if math.isfinite(s) else self.last_s.get(glider, 0.0)
-        self.last_s[glider] = s
+        s = self.progress.update(glider, row[COLUMN["s_m"]])
         planned = self.start_height[glider] - self.energy[glider].predicted_loss_at(s)
-        entry = (*row, s, planned)
-        self.rows[glider].append(entry)
-        self.all_rows[glider].append(entry)
+        self.rows[glider].append((*row, s, planned))
         if row[0] - self.flushed_at >= self.flush_every:
+            self.flushed_at = row[0]
             self.flush()
 
     def event(self, glider: str, event: dict) -> None:
@@ -105,11 +101,12 @@ class RerunRecorder:
         self.events.append((event["t"], f"{glider} {event['type']}: {text}"))
 
     def flush(self) -> None:
-        """Send the buffered rows as columns."""
+        """Send the rows not sent yet as columns."""
         for glider, rows in self.rows.items():
-            if not rows:
+            pending, self.sent[glider] = rows[self.sent[glider]:], len(rows)
+            if not pending:
                 continue
-            a = np.array(rows, dtype=float)
+            a = np.array(pending, dtype=float)
             t = rr.TimeColumn("sim_time", duration=a[:, COLUMN["t"]])
             c = COLUMN
             height, planned = a[:, c["height_m"]], a[:, -1]
@@ -120,13 +117,11 @@ class RerunRecorder:
                 self.rec.send_columns(f"/plots/{name}/{glider}", indexes=[t], columns=rr.Scalars.columns(scalars=values))
             self.rec.send_columns(f"/world/gliders/{glider}", indexes=[t], columns=rr.Transform3D.columns(
                 translation=a[:, [c["x"], c["y"], c["height_m"]]]))
-            rows.clear()
         if self.events:
             times, texts = zip(*sorted(self.events))
             self.rec.send_columns("/events", indexes=[rr.TimeColumn("sim_time", duration=list(times))],
                                   columns=rr.TextLog.columns(text=list(texts)))
             self.events.clear()
-        self.flushed_at = max((r[-1][0] for r in self.all_rows.values() if r), default=0.0)
 
     def close(self) -> None:
         if self._closed:
@@ -134,7 +129,7 @@ class RerunRecorder:
         self._closed = True
         try:
             self.flush()
-            for glider, rows in self.all_rows.items():
+            for glider, rows in self.rows.items():
                 if rows:
                     a = np.array(rows, dtype=float)
                     c = COLUMN
