@@ -35,6 +35,21 @@ class HeldProgress:
         return self.s.get(glider, 0.0)
 
 
+def cruise_steps(records: dict) -> np.ndarray:
+    """Mask over the intervals between consecutive records that are flown in cruise (neither end circling)."""
+    mode = records["mode"]
+    return (mode[1:] != 1) & (mode[:-1] != 1)
+
+
+def height_budget(records: dict, steps: np.ndarray) -> tuple[float, float]:
+    """Over the record intervals selected by ``steps``: the height lost, and the lift the air gave on the way
+    (integral of the updraft felt). Their sum is the loss relative to the air that the energy models predict."""
+    h, w, t = records["height_m"], records["updraft_mps"], records["t"]
+    flown = float(np.sum(-np.diff(h)[steps]))
+    lift = float(np.sum((0.5 * (w[1:] + w[:-1]) * np.diff(t))[steps]))
+    return flown, lift
+
+
 def planned_gain(scenario: Scenario, thermal_id: str) -> float:
     """Height the plan expects at a thermal: gain_m, or its range over the glide ratio."""
     t = next(t for t in scenario.thermals if t.id == thermal_id)

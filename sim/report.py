@@ -22,7 +22,7 @@ import numpy as np
 
 from planner.scenario import Scenario, load_scenario
 from planner.aircraft_data import load_polar
-from sim.energy import PlanEnergyModel, TurnAwareModel
+from sim.energy import PlanEnergyModel, TurnAwareModel, cruise_steps, height_budget
 from sim.flight import RECORD_FIELDS
 from sim.record.check import json_decoder_factory
 from sim.record.mcap_log import planned_route_3d
@@ -48,13 +48,13 @@ def read_states(mcap_path: Path) -> dict[str, dict[str, np.ndarray]]:
 def leg_rows(scenario: Scenario, epp: dict, track: dict, turn_aware: TurnAwareModel) -> list[dict]:
     """The per-leg table: estimates of both models against what was flown on that leg."""
     glide = scenario.planner.glide_ratio
-    mode, leg, h, w, t = track["mode"], track["leg"], track["height_m"], track["updraft_mps"], track["t"]
+    mode, leg, t = track["mode"], track["leg"], track["t"]
     xy = track["x"] + 1j * track["y"]
+    cruise = cruise_steps(track)
     out = []
     for j, planned in enumerate(epp["legs"]):
-        step = (leg[1:] == j) & (leg[:-1] == j) & (mode[1:] != 1) & (mode[:-1] != 1)
-        flown = float(np.sum(-np.diff(h)[step]))
-        lift = float(np.sum((0.5 * (w[1:] + w[:-1]) * np.diff(t))[step]))
+        step = (leg[1:] == j) & (leg[:-1] == j) & cruise
+        flown, lift = height_budget(track, step)
         air = flown + lift
         thesis, turning = planned["arc_length_m"] / glide, turn_aware.leg_loss(planned["control_points"])
         on_leg = (leg == j) & (mode != 1)

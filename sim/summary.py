@@ -10,17 +10,13 @@ import numpy as np
 from planner.scenario import Scenario
 from planner.aircraft_data import load_polar
 from planner.plan import finite_or_null
-from sim.energy import PlanEnergyModel, TurnAwareModel
+from sim.energy import PlanEnergyModel, TurnAwareModel, cruise_steps, height_budget
 from sim.flight import GliderFlight
 
 
 def cruise_energy(records: dict) -> dict:
-    """Height budget of the cruise (everything but circling): the loss flown, the lift the air gave on the way
-    (integral of the updraft felt), and their sum, the loss relative to the air that the energy models predict."""
-    mode, h, w, t = records["mode"], records["height_m"], records["updraft_mps"], records["t"]
-    cruise = (mode[1:] != 1) & (mode[:-1] != 1)
-    flown = float(np.sum(-np.diff(h)[cruise]))
-    lift = float(np.sum((0.5 * (w[1:] + w[:-1]) * np.diff(t))[cruise]))
+    """Height budget of the cruise (everything but circling), see ``sim.energy.height_budget``."""
+    flown, lift = height_budget(records, cruise_steps(records))
     return {"flown_cruise_loss_m": flown, "lift_en_route_m": lift, "air_relative_cruise_loss_m": flown + lift}
 
 
