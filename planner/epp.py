@@ -214,7 +214,6 @@ class _Program:
 
     def __init__(self, problem: RouteProblem, samples: int, margin: float):
         self.problem, self.layout = problem, _Layout(problem)
-        self.bend_weight = problem.turn_cost_m2 / max(float(np.abs(np.diff(np.array(problem.points))).max()), 1.0) ** 2
         tq = np.linspace(0.0, 1.0, BENDING_SAMPLES)
         self.Bq, self.dBq = bernstein.basis(2, tq), bernstein.derivative_basis(2, tq)
         self.wq = np.full(BENDING_SAMPLES, 2.0)
@@ -222,6 +221,7 @@ class _Program:
         self.wq /= 3.0 * (BENDING_SAMPLES - 1)                   # Simpson's rule on [0, 1]
         points = np.array(problem.points)
         self.scale = max(float(np.abs(np.diff(points)).max()), 1.0)
+        self.bend_weight = problem.turn_cost_m2 / self.scale ** 2
         self.chords = np.diff(points) / self.scale
         self.kappa = problem.kappa_max * self.scale * (1.0 - margin)
         self.sigma_min = SIGMA_MIN_FRACTION * np.abs(self.chords)

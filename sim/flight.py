@@ -178,12 +178,13 @@ class _Pilot:
         self.visit = ThermalVisit(thermal_id, self.planned_gain[thermal_id], t, height)
         self.monitor = ClimbMonitor(self.thermal_gains, height, self.visit.planned_gain_m, t)
         self.radius = circling_radius(self.speed, self.thermal_gains.bank_deg)
+        leg_out = self.route.legs[self.leg]                    # the projection has already moved on to it
+        self.exit_tangent = self.route.project(leg_out.curve.p0, self.leg, 0.0).tangent
         self._event({"t": t, "type": "thermal_entered", "id": thermal_id, "height_m": height})
 
     def _on_exit_course(self, t: float, ground: complex) -> bool:
         """Leave the circle heading along the next leg (within EXIT_COURSE_DEG), or after one more circle."""
-        start = self.route.project(self.route.legs[self.leg].curve.p0, self.leg, 0.0).tangent
-        aligned = abs(cmath.phase(ground / start)) < math.radians(EXIT_COURSE_DEG)
+        aligned = abs(cmath.phase(ground / self.exit_tangent)) < math.radians(EXIT_COURSE_DEG)
         one_circle = 2 * math.pi * self.radius / self.speed
         return aligned or t - self.leaving[1] > 1.5 * one_circle
 

@@ -71,8 +71,8 @@ def _wing(aircraft: str) -> tuple[float, float, float]:
     return fdm["inertia/weight-lbs"] * LBF, fdm["metrics/Sw-sqft"] * FT2, rho
 
 
-def speed_range(aircraft: str, points: int = 17) -> np.ndarray:
-    weight, area, rho = _wing(aircraft)
+def speed_range(weight: float, area: float, rho: float, points: int = 17) -> np.ndarray:
+    """Airspeeds from CL 1.2 down to CL 0.25 for this weight, wing area and air density."""
     v = lambda cl: math.sqrt(2 * weight / (rho * area * cl))  # noqa: E731
     return np.linspace(v(1.2), v(0.25), points)
 
@@ -88,14 +88,14 @@ def fit_drag_polar(points: list[PolarPoint], weight: float, area: float, rho: fl
 
 def measure_polar(aircraft: str, bank_limit_deg: float = DEFAULT_BANK_LIMIT_DEG) -> dict:
     """The polar document written to polar.toml."""
-    straight = [fly_steady(aircraft, float(v)) for v in speed_range(aircraft)]
+    weight, area, rho = _wing(aircraft)
+    straight = [fly_steady(aircraft, float(v)) for v in speed_range(weight, area, rho)]
     speeds = np.array([p.speed_mps for p in straight])
     sinks = np.array([p.sink_mps for p in straight])
     fine = np.linspace(speeds[0], speeds[-1], 2001)
     smooth = np.polyval(np.polyfit(speeds, sinks, 4), fine)        # a smooth sink(V) through the points
     best, low = int(np.argmax(fine / smooth)), int(np.argmin(smooth))
     best_speed = float(fine[best])
-    weight, area, rho = _wing(aircraft)
     cd0, k = fit_drag_polar(straight, weight, area, rho)
     turns = [fly_steady(aircraft, best_speed / math.sqrt(math.cos(math.radians(b))), b) for b in TURN_BANKS_DEG]
     return {
