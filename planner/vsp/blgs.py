@@ -78,20 +78,12 @@ class AStarLowerLevel:
         result = self.memo[key] = self._astar(glider, sorted(assigned))
         return result
 
-    def _min_separation(self, glider: int, assigned: list[int]) -> float:
-        """E_min of eq. 2.4.6: least distance between any two of the assigned points, start and goal."""
-        p = self.problem
-        candidates = [p.start_goal[glider]]
-        candidates += [p.from_start[glider, j] for j in assigned] + [p.to_goal[glider, j] for j in assigned]
-        candidates += [p.dist[a, b] for a, b in itertools.combinations(assigned, 2)]
-        return float(min(candidates))
-
     def _astar(self, glider: int, assigned: list[int]) -> LowerResult:
         p = self.problem
         dist, from_start, to_goal, delta = self.tables
         is_ip = [j < p.n_ip for j in range(p.n_wp)]
         n_ip = sum(1 for j in assigned if is_ip[j])
-        e_min = self._min_separation(glider, assigned)
+        e_min = p.min_separation(glider, assigned)
         penalty = float(p.energy[glider]) + sum(delta[j] for j in assigned) + 1.0  # P_L, eq. 2.4.5
         start_goal, home = float(p.start_goal[glider]), to_goal[glider]
         tie = itertools.count()

@@ -180,18 +180,12 @@ class LpaLowerLevel:
         self.expanded = 0
         self.tie = itertools.count()
         self.penalty = [float(problem.energy[g] + problem.delta.sum() + 1.0) for g in range(problem.n_v)]
-        self.e_min = [self._min_separation(g) for g in range(problem.n_v)]
+        self.e_min = [problem.min_separation(g, range(problem.n_wp)) for g in range(problem.n_v)]
         self._prefix: dict = {}
         self.tables = (problem.dist.tolist(), problem.from_start.tolist(), problem.to_goal.tolist(),
                        problem.start_goal.tolist())
         self.memo: dict[tuple[int, frozenset], tuple[LowerResult, LpaGraph]] = {}
         self.memo_hits = 0
-
-    def _min_separation(self, glider: int) -> float:
-        p = self.problem
-        values = [p.start_goal[glider], *p.from_start[glider], *p.to_goal[glider]]
-        values += [p.dist[a, b] for a, b in itertools.combinations(range(p.n_wp), 2)]
-        return float(min(values))
 
     def prefix(self, glider: int, seq: tuple) -> tuple[float, float]:
         """(distance flown, energy available) at the end of ``seq``; geometry only, so shared by all graphs."""

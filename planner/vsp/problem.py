@@ -7,6 +7,7 @@ waypoint serves at most one glider. Objective: fewest unvisited interest points,
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -55,6 +56,14 @@ class VspProblem:
             start_goal=np.linalg.norm(starts - goals, axis=-1),
             energy=np.array([g.energy_m for g in scenario.gliders], dtype=float),
         )
+
+    def min_separation(self, glider: int, waypoints) -> float:
+        """E_min of eq. 2.4.6: the least distance between any two of these waypoints, the start and the goal."""
+        waypoints = list(waypoints)
+        values = [self.start_goal[glider]]
+        values += [self.from_start[glider, j] for j in waypoints] + [self.to_goal[glider, j] for j in waypoints]
+        values += [self.dist[a, b] for a, b in itertools.combinations(waypoints, 2)]
+        return float(min(values))
 
     def route_length(self, glider: int, sequence: tuple[int, ...]) -> float | None:
         """Length of start -> sequence -> goal, or None when some point of it cannot be reached."""
