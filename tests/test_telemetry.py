@@ -166,8 +166,10 @@ def test_rerun_connect_streams_to_a_live_receiver_and_still_saves(tmp_path):
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     live = tmp_path / "live.rrd"
+    # SIGINT ends the receiver cleanly; a test run in the background (CI) inherits SIGINT ignored, so restore it
     receiver = subprocess.Popen([rerun_cli(), "--save", str(live), "--port", str(port)],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 30
         while True:                                        # wait until the receiver listens
