@@ -13,7 +13,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sim.batch import run_batch  # noqa: E402
+from soar.batch import run_batch  # noqa: E402
 
 SWEEP = ROOT / "runs" / "sweeps" / "ci-smoke.toml"
 SAMPLES = 8

@@ -12,10 +12,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from planner.plan import plan_scenario  # noqa: E402
+import planner  # noqa: E402
+from planner.plans import Plan  # noqa: E402
+from planner.routes import RoutePlan  # noqa: E402
 from planner.scenario import load_scenario  # noqa: E402
-from sim.aircraft import InitialState, new_fdm  # noqa: E402
 from sim.flight import fly_plan  # noqa: E402
+from sim.jsbsim_io import Airframe, InitialState  # noqa: E402
 from sim.thermals import ThermalField  # noqa: E402
 from sim.trim import trim_glider  # noqa: E402
 
@@ -23,28 +25,28 @@ SCENARIO = ROOT / "runs" / "thesis" / "s1.toml"
 
 
 def bare_rate(aircraft: str, steps: int) -> float:
-    fdm = new_fdm(aircraft)
-    trim_glider(fdm, InitialState(2000.0, 12.0, 90.0))
+    airframe = Airframe(aircraft)
+    trim_glider(airframe, InitialState(2000.0, 12.0, 90.0))
     started = time.perf_counter()
     for _ in range(steps):
-        fdm.run()
-    return steps * fdm.get_delta_t() / (time.perf_counter() - started)
+        airframe.run()
+    return steps * airframe.dt / (time.perf_counter() - started)
 
 
-def recorder_overhead(scenario, document, air, folder: Path) -> list[tuple]:
+def recorder_overhead(scenario, plan: Plan, air, folder: Path) -> list[tuple]:
     """Wall time of the whole mission with no recorder, MCAP only, Rerun only and both, in one run."""
-    from sim.record.mcap_log import McapRecorder
-    from sim.record.rerun_log import RerunRecorder
+    from soar.record.mcap_log import McapRecorder
+    from soar.record.rerun_log import RerunRecorder
 
     rows = []
     for name in ("off", "mcap", "rerun", "both"):
         recorders = []
         if name in ("mcap", "both"):
-            recorders.append(McapRecorder(folder / "b.mcap", scenario, document, 0, SCENARIO, air))
+            recorders.append(McapRecorder(folder / "b.mcap", scenario, plan, 0, SCENARIO, air))
         if name in ("rerun", "both"):
-            recorders.append(RerunRecorder(folder / "b.rrd", scenario, document, 0, air))
+            recorders.append(RerunRecorder(folder / "b.rrd", scenario, plan, 0, air))
         started = time.perf_counter()
-        flights = fly_plan(scenario, document, air, recorders=tuple(recorders))     # closes the recorders
+        flights = fly_plan(scenario, plan, air, recorders=tuple(recorders))     # closes the recorders
         wall = time.perf_counter() - started
         sim_min = sum(float(f.records["t"][-1]) for f in flights) / 60.0
         per_minute = [r.path.stat().st_size / sim_min / 1e6 for r in recorders]
@@ -56,13 +58,14 @@ def recorder_overhead(scenario, document, air, folder: Path) -> list[tuple]:
 
 def main() -> None:
     scenario = load_scenario(SCENARIO)
-    document = plan_scenario(scenario)
-    air = ThermalField.from_scenario(SCENARIO)
+    plan = planner.plan(scenario)
+    air = ThermalField.of(scenario)
     rows = []
-    for glider in document["epp"]["gliders"]:
-        (flight,) = fly_plan(scenario, {"epp": {"gliders": [glider]}}, air)
+    for route in plan.routes.gliders:
+        one = Plan(plan.scenario, plan.solver, plan.visits, RoutePlan((route,), plan.routes.kappa_max, 0.0))
+        (flight,) = fly_plan(scenario, one, air)
         sim_s = float(flight.records["t"][-1])
-        rows.append((glider["id"], sim_s, flight.wall_time_s, bare_rate(scenario.aircraft, int(sim_s * 120))))
+        rows.append((route.id, sim_s, flight.wall_time_s, bare_rate(scenario.aircraft, int(sim_s * 120))))
     print(f"{SCENARIO.name}, {scenario.aircraft}, 120 Hz, guidance 60 Hz, logging 10 Hz, one run\n")
     print("| glider | sim s | harness wall s | harness x real time | bare JSBSim x real time | overhead |")
     print("|---|---|---|---|---|---|")
@@ -71,7 +74,7 @@ def main() -> None:
     import tempfile
 
     with tempfile.TemporaryDirectory() as folder:
-        rows = recorder_overhead(scenario, document, air, Path(folder))
+        rows = recorder_overhead(scenario, plan, air, Path(folder))
     base = rows[0][1]
     print("\nrecorders, whole mission (2 gliders), logging at 10 Hz\n")
     print("| recorders | wall s | overhead | MCAP MB per glider-minute | RRD MB per glider-minute |")

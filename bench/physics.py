@@ -13,36 +13,38 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from sim.aircraft import InitialState, new_fdm, set_air  # noqa: E402
+from planner.scenario import Thermal  # noqa: E402
 from sim.control import InnerLoops  # noqa: E402
-from sim.thermals import ThermalField, ThermalSpec  # noqa: E402
+from sim.jsbsim_io import Airframe, InitialState  # noqa: E402
+from sim.params import load_params  # noqa: E402
+from sim.thermals import ThermalField  # noqa: E402
 from sim.trim import trim_glider  # noqa: E402
-from sim.units import FT  # noqa: E402
 
 STEPS = 60_000          # 500 simulated seconds at 120 Hz
 AIRCRAFT = "coopsoar-uav"
 
 
 def field() -> ThermalField:
-    specs = [ThermalSpec(f"t{k}", (800.0 * k, 300.0 * k), "allen", 2.5, 1200.0, 1200.0) for k in range(3)]
+    specs = [Thermal(f"t{k}", (800.0 * k, 300.0 * k), 0.0, None, "allen", 2.5, 1200.0, 1200.0) for k in range(3)]
     return ThermalField(specs, wind_mps=(2.0, 1.0), area_m2=5000.0 ** 2)
 
 
 def steps_per_second(with_loops: bool, with_field: bool) -> float:
-    fdm = new_fdm(AIRCRAFT)
-    trim = trim_glider(fdm, InitialState(1000.0, 12.0, 90.0))
-    loops = InnerLoops.after_trim(fdm, AIRCRAFT, trim.elevator)
+    airframe = Airframe(AIRCRAFT)
+    trim = trim_glider(airframe, InitialState(1000.0, 12.0, 90.0))
+    loops = InnerLoops(load_params(AIRCRAFT).inner, trim.elevator, airframe.state().pitch_rad)
     air = field()
-    dt = fdm.get_delta_t()
+    dt = airframe.dt
     started = time.perf_counter()
-    for _ in range(STEPS):
+    for step in range(STEPS):
+        if with_field or with_loops:
+            state = airframe.state()
         if with_field:
-            x = fdm["position/distance-from-start-lon-mt"]
-            y = fdm["position/distance-from-start-lat-mt"]
-            set_air(fdm, air.updraft_at(x, y, fdm["position/h-agl-ft"] * FT))
+            x, y = 12.0 * step * dt, 0.0                      # the glider flies east at 12 m/s
+            airframe.set_air(air.updraft_at(x, y, state.height_m))
         if with_loops:
-            loops.step(fdm, 0.0, 12.0, dt)
-        fdm.run()
+            airframe.set_controls(*loops.step(state, 0.0, 12.0, dt))
+        airframe.run()
     return STEPS / (time.perf_counter() - started)
 
 

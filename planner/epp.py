@@ -28,11 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from planner.aircraft_data import load_polar, turn_sink_coefficient
+from planner.aircraft import load_polar
+from planner.flight_mechanics import kappa_max, turn_sink_coefficient
 from planner.ph import bernstein
 from planner.ph.quintic import PHQuintic, curvature_bound, hermite
+from planner.routes import GliderRoute, Leg, RoutePlan, Violation
 
-G = 9.80665
 END_POINT_TOL_M = 0.01
 CONTINUITY_TOL = 1e-3            # curvature jump allowed at an interest point, relative to kappa_max
 #: least parametric speed allowed, as a fraction of the chord (the mean speed of a straight leg)
@@ -45,74 +46,9 @@ PENALTY_WEIGHTS = (1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4, 1e5)
 ATTEMPTS = ((16, 0.01), (48, 0.03), (128, 0.08))
 
 
-def kappa_max(bank_limit_deg: float, cruise_speed_mps: float) -> float:
-    """Curvature of a coordinated turn at the bank limit and cruise speed: g tan(phi) / v^2 (eq. 3.2.9)."""
-    return G * math.tan(math.radians(bank_limit_deg)) / cruise_speed_mps ** 2
-
-
 def compass_to_complex(heading_deg: float) -> complex:
     """Unit direction of a compass heading in the local frame (x east, y north)."""
     return cmath.exp(1j * math.radians(90.0 - heading_deg))
-
-
-@dataclass(frozen=True)
-class Violation:
-    constraint: str      # "curvature", "end_point" or "curvature_continuity"
-    value: float
-    limit: float
-
-
-@dataclass(frozen=True)
-class Leg:
-    start_id: str
-    end_id: str
-    curve: PHQuintic
-    straight_line_m: float
-    max_curvature: float          # certified upper bound of |kappa| over the whole leg
-    violations: tuple[Violation, ...] = ()
-
-    @property
-    def arc_length_m(self) -> float:
-        return self.curve.arc_length()
-
-    @property
-    def feasible(self) -> bool:
-        return not self.violations
-
-
-@dataclass(frozen=True)
-class GliderRoute:
-    id: str
-    legs: tuple[Leg, ...]
-    iterations: int
-    message: str
-
-    @property
-    def arc_length_m(self) -> float:
-        return math.fsum(leg.arc_length_m for leg in self.legs)
-
-    @property
-    def straight_line_m(self) -> float:
-        return math.fsum(leg.straight_line_m for leg in self.legs)
-
-    @property
-    def feasible(self) -> bool:
-        return all(leg.feasible for leg in self.legs)
-
-
-@dataclass(frozen=True)
-class RoutePlan:
-    gliders: tuple[GliderRoute, ...]
-    kappa_max: float
-    time_s: float
-
-    @property
-    def iterations(self) -> int:
-        return sum(g.iterations for g in self.gliders)
-
-    @property
-    def feasible(self) -> bool:
-        return all(g.feasible for g in self.gliders)
 
 
 @dataclass(frozen=True)
@@ -492,4 +428,5 @@ def plan_routes(scenario, vsp_plan) -> RoutePlan:
     started = time.perf_counter()
     problems = route_problems(scenario, vsp_plan)
     routes = tuple(optimise_route(p, g.id) for p, g in zip(problems, scenario.gliders))
-    return RoutePlan(routes, problems[0].kappa_max if problems else 0.0, time.perf_counter() - started)
+    return RoutePlan(routes, problems[0].kappa_max if problems else 0.0, time.perf_counter() - started,
+                     scenario.planner.energy_model)

@@ -5,7 +5,9 @@ points to visit and thermals that add range. Everything is checked on load, so t
 value raises :class:`ScenarioError`, whose one-line message names the file, the field and the value.
 
 The known keys of every table live in :data:`SCHEMA`; later stages add their sections and keys there, and any
-other key is an error (a typo must never be silently ignored).
+other key is an error (a typo must never be silently ignored). The scenario is read once, here: the physics of the
+air (``[environment]`` and each thermal's updraft model) is part of the model, and the simulator builds its
+thermal field from it rather than from the file.
 """
 from __future__ import annotations
 
@@ -15,13 +17,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from planner.aircraft_data import polar_defaults
+from planner.aircraft import DEFAULT_AIRCRAFT, polar_defaults
+from planner.flight_mechanics import DEFAULT_BANK_LIMIT_DEG
 
-DEFAULT_AIRCRAFT = "coopsoar-uav"
 DEFAULT_GLIDE_RATIO = 20.0
 DEFAULT_RESERVE_M = 30.0
-DEFAULT_BANK_LIMIT_DEG = 30.0
 DEFAULT_CRUISE_SPEED_MPS = 12.0
+#: default strength and size of each thermal model: (strength key, strength, size key, size)
+THERMAL_DEFAULTS = {"allen": ("w_star_mps", 2.0, "zi_m", 1200.0),        # mid-range of Allen's monthly means
+                    "gaussian": ("peak_mps", 3.0, "radius_m", 60.0)}    # ArduPilot SITL ranges 2-5 m/s, 30-80 m
+FIELD_MARGIN_M = 1000.0    # Allen's mass balance is kept over the scenario's bounding box grown by this much
 
 #: Allowed keys of each table. Sections of later stages are added here, in one place.
 SCHEMA: dict[str, set[str]] = {
@@ -69,12 +74,33 @@ class InterestPoint:
 
 @dataclass(frozen=True)
 class Thermal:
-    """A thermal at a known place; ``energy_m`` is the range Delta it adds (thesis 2.4.1)."""
+    """A thermal at a known place: ``energy_m`` is the range Delta it adds (thesis 2.4.1), and the rest its
+    updraft model — ``allen`` (strength w*, size and top the mixing-layer depth zi) or ``gaussian`` (strength the
+    peak W, size the radius R, top an optional ceiling)."""
 
     id: str
     at: Point
     energy_m: float
     gain_m: float | None = None
+    model: str = "allen"
+    strength_mps: float = THERMAL_DEFAULTS["allen"][1]
+    size_m: float = THERMAL_DEFAULTS["allen"][3]
+    top_m: float = THERMAL_DEFAULTS["allen"][3]
+
+    @property
+    def rise_rate_mps(self) -> float:
+        """Speed at which the thermal's air rises: its centre leans downwind by wind * z / rise rate (drift)."""
+        return self.strength_mps
+
+
+@dataclass(frozen=True)
+class Environment:
+    """The air between the thermals: a uniform wind (east, north components, m/s), a uniform sink, and the
+    area over which Allen's environmental sink balances the updrafts (None: no balance)."""
+
+    wind_mps: tuple[float, float] = (0.0, 0.0)
+    sink_mps: float = 0.0
+    area_m2: float | None = None
 
 
 @dataclass(frozen=True)
@@ -98,6 +124,7 @@ class Scenario:
     aircraft: str = DEFAULT_AIRCRAFT
     path: str = "<memory>"
     origin: tuple[float, float] | None = None      # (lat, lon) of the local frame's origin, for the harness
+    environment: Environment = field(default_factory=Environment)
 
     @property
     def waypoints(self) -> tuple[InterestPoint | Thermal, ...]:
@@ -242,7 +269,51 @@ def _thermal(t: Table, ident: str, settings: PlannerSettings) -> Thermal:
         energy = gain * settings.glide_ratio
     else:
         energy = t.number("energy_m", minimum=0.0)
-    return Thermal(ident, t.point("at"), energy, gain)
+    model, strength, size, top = _thermal_physics(t)
+    if gain is not None and gain >= top:
+        t.fail("gain_m", f"must be below the thermal's top zi_m = {top:g} m")
+    return Thermal(ident, t.point("at"), energy, gain, model, strength, size, top)
+
+
+def _thermal_physics(t: Table) -> tuple[str, float, float, float]:
+    """(model, strength, size, top) of a thermal's updraft model; keys of the other model are errors."""
+    model = t.text("model", "allen")
+    if model not in THERMAL_DEFAULTS:
+        t.fail("model", "must be 'allen' or 'gaussian'")
+    other = "gaussian" if model == "allen" else "allen"
+    strength_key, strength, size_key, size = THERMAL_DEFAULTS[model]
+    for key in THERMAL_DEFAULTS[other][0::2]:
+        if t.has(key) and key != "zi_m":
+            t.fail(key, f"belongs to the {other} model ({model} takes {strength_key} and {size_key})")
+    strength = t.number(strength_key, strength, positive=True)
+    size = t.number(size_key, size, positive=True)
+    top = size if model == "allen" else t.number("zi_m", math.inf, positive=True)
+    return model, strength, size, top
+
+
+def _environment(path: Path, doc: dict, points: list[Point]) -> Environment:
+    """[environment]: wind blowing *from* a compass direction, uniform sink, Allen's balancing area (default:
+    the bounding box of the thermals, starts and goals grown by FIELD_MARGIN_M)."""
+    env = Table(path, "environment", doc.get("environment", {}), "environment")
+    wind = (0.0, 0.0)
+    if env.has("wind"):
+        w = Table(path, "environment.wind", env.data["wind"], "wind")
+        wind = wind_vector(w.number("from_deg"), w.number("speed_mps", minimum=0.0))
+    area = env.number("area_m2", default=_bounding_area(points), positive=True)
+    return Environment(wind, env.number("sink_mps", default=0.0, minimum=0.0), area)
+
+
+def wind_vector(from_deg: float, speed_mps: float) -> tuple[float, float]:
+    """(east, north) velocity of a wind blowing *from* a compass direction."""
+    a = math.radians(from_deg)
+    return (-speed_mps * math.sin(a), -speed_mps * math.cos(a))
+
+
+def _bounding_area(points: list[Point]) -> float:
+    xs, ys = [p[0] for p in points], [p[1] for p in points]
+    if not points:
+        return (2 * FIELD_MARGIN_M) ** 2
+    return (max(xs) - min(xs) + 2 * FIELD_MARGIN_M) * (max(ys) - min(ys) + 2 * FIELD_MARGIN_M)
 
 
 def _origin(path: Path, head: Table) -> tuple[float, float] | None:
@@ -257,13 +328,6 @@ def _origin(path: Path, head: Table) -> tuple[float, float] | None:
     return (lat, lon)
 
 
-def _check_environment_keys(path: Path, doc: dict) -> None:
-    """The physical sections are read by ``sim``; here only their keys are checked, so a typo fails early."""
-    env = Table(path, "environment", doc.get("environment", {}), "environment")
-    if env.has("wind"):
-        Table(path, "environment.wind", env.data["wind"], "wind")
-
-
 def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
     """Validate a parsed TOML document into a :class:`Scenario` (raises ScenarioError)."""
     path = Path(path)
@@ -273,7 +337,6 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
         raise ScenarioError(path, "scenario", None, "missing [scenario] table")
     aircraft = head.text("aircraft", DEFAULT_AIRCRAFT)
     settings = _planner(path, doc, aircraft)
-    _check_environment_keys(path, doc)
     seen: dict[str, str] = {}
     gliders, ips, thermals = [], [], []
     for i, raw in enumerate(_tables(path, doc, "glider")):
@@ -287,8 +350,9 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
     for i, raw in enumerate(_tables(path, doc, "thermal")):
         t = Table(path, f"thermal[{i}]", raw, "thermal")
         thermals.append(_thermal(t, _unique_id(path, t, seen), settings))
+    points = [t.at for t in thermals] + [g.start for g in gliders] + [g.goal for g in gliders]
     return Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings, aircraft, str(path),
-                    _origin(path, head))
+                    _origin(path, head), _environment(path, doc, points))
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -298,6 +362,8 @@ def load_scenario(path: str | Path) -> Scenario:
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ScenarioError(path, "file", str(path), exc.strerror or "cannot be read") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(path, "file", str(path), "not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(path, "toml", None, f"not valid TOML ({exc})") from None
     return parse_scenario(doc, path)

@@ -10,20 +10,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from sim.aircraft import InitialState, new_fdm, read_state
+from planner.flight_mechanics import DEFAULT_BANK_LIMIT_DEG
 from sim.control import InnerLoops
+from sim.jsbsim_io import Airframe, InitialState
+from sim.params import load_params
 from sim.trim import trim_glider
-from sim.units import FT, FT2, LBF, SLUG_FT3
 
 ALTITUDE_M = 500.0              # measured at this height above a sea-level field, ISA
 SETTLE_S = 15.0
 MEASURE_S = 15.0
 TURN_BANKS_DEG = (15.0, 30.0, 45.0)
-DEFAULT_BANK_LIMIT_DEG = 30.0
 
 
 @dataclass(frozen=True)
@@ -40,16 +39,16 @@ class PolarPoint:
 
 def fly_steady(aircraft: str, speed_mps: float, bank_deg: float = 0.0) -> PolarPoint:
     """Trim, then hold speed and bank with the inner loops, and measure sink (and radius in a turn)."""
-    fdm = new_fdm(aircraft)
-    trim = trim_glider(fdm, InitialState(ALTITUDE_M, speed_mps, 90.0, bank_deg))
-    loops = InnerLoops.after_trim(fdm, aircraft, trim.elevator)
-    dt = fdm.get_delta_t()
+    airframe = Airframe(aircraft)
+    trim = trim_glider(airframe, InitialState(ALTITUDE_M, speed_mps, 90.0, bank_deg))
+    loops = InnerLoops(load_params(aircraft).inner, trim.elevator, airframe.state().pitch_rad)
+    dt = airframe.dt
     times, heights, headings, speeds = [], [], [], []
     for step in range(int(round((SETTLE_S + MEASURE_S) / dt))):
-        loops.step(fdm, math.radians(bank_deg), speed_mps, dt)
-        fdm.run()
+        airframe.set_controls(*loops.step(airframe.state(), math.radians(bank_deg), speed_mps, dt))
+        airframe.run()
         if step * dt >= SETTLE_S:
-            s = read_state(fdm)
+            s = airframe.state()
             times.append(s.t)
             heights.append(s.height_m)
             headings.append(s.heading_rad)
@@ -64,11 +63,7 @@ def fly_steady(aircraft: str, speed_mps: float, bank_deg: float = 0.0) -> PolarP
 
 def _wing(aircraft: str) -> tuple[float, float, float]:
     """(weight N, wing area m^2, air density kg/m^3 at the measuring height)."""
-    fdm = new_fdm(aircraft)
-    fdm["ic/h-agl-ft"] = ALTITUDE_M / FT
-    fdm.run_ic()
-    rho = fdm["atmosphere/rho-slugs_ft3"] * SLUG_FT3
-    return fdm["inertia/weight-lbs"] * LBF, fdm["metrics/Sw-sqft"] * FT2, rho
+    return Airframe(aircraft).wing(ALTITUDE_M)
 
 
 def speed_range(weight: float, area: float, rho: float, points: int = 17) -> np.ndarray:
@@ -114,37 +109,3 @@ def measure_polar(aircraft: str, bank_limit_deg: float = DEFAULT_BANK_LIMIT_DEG)
         "turn": [{"bank_deg": p.bank_deg, "speed_mps": p.speed_mps, "sink_mps": p.sink_mps, "radius_m": p.radius_m}
                  for p in turns],
     }
-
-
-def write_polar(document: dict, path: str | Path) -> Path:
-    import tomli_w
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    header = (f"# Glide polar of {document['aircraft']}, measured by `soar polar {document['aircraft']}` "
-              "(flown in JSBSim; do not edit by hand)\n")
-    path.write_text(header + tomli_w.dumps(document), encoding="utf-8")
-    return path
-
-
-def draw_polar(document: dict, path: str | Path) -> Path:
-    from sim.pictures import plt, save
-
-    straight = document["straight"]
-    v = [p["speed_mps"] for p in straight]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5))
-    a.plot(v, [-p["sink_mps"] for p in straight], "o-", label="straight")
-    for t in document["turn"]:
-        a.plot(t["speed_mps"], -t["sink_mps"], "s", label=f"{t['bank_deg']:.0f} deg bank (R {t['radius_m']:.0f} m)")
-    a.axvline(document["best_glide_speed_mps"], ls=":", color="grey")
-    a.set_xlabel("true airspeed [m/s]")
-    a.set_ylabel("climb rate [m/s] (negative: sink)")
-    a.legend(fontsize=8)
-    a.grid(alpha=0.3)
-    b.plot(v, [p["glide_ratio"] for p in straight], "o-")
-    b.set_xlabel("true airspeed [m/s]")
-    b.set_ylabel("glide ratio L/D")
-    b.set_title(f"best L/D {document['best_glide_ratio']:.1f} at {document['best_glide_speed_mps']:.1f} m/s")
-    b.grid(alpha=0.3)
-    fig.suptitle(f"{document['aircraft']} glide polar (JSBSim, {document['measured']['height_m']:.0f} m)")
-    return save(fig, path)

@@ -1,5 +1,5 @@
-"""A glider's planned route as the autopilot sees it: the chain of PH quintics from plan.json, with arc length
-along the whole route and the nearest point to the aircraft found by Newton's method on the polynomial.
+"""Following a planned route: the nearest point of a glider's PH chain (``planner.routes.GliderRoute``) to the
+aircraft, found by Newton's method on the polynomial, with arc length along the whole route.
 """
 from __future__ import annotations
 
@@ -8,18 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.ph.quintic import PHQuintic
-
-
-@dataclass(frozen=True)
-class RouteLeg:
-    start_id: str
-    end_id: str
-    curve: PHQuintic
-    s_start: float                    # arc length of the route at this leg's start
-
-    @property
-    def length(self) -> float:
-        return self.curve.arc_length()
+from planner.routes import GliderRoute
 
 
 @dataclass(frozen=True)
@@ -39,20 +28,15 @@ class Projection:
 MAX_NEWTON_STEP = 0.05
 
 
-class PlannedRoute:
-    def __init__(self, legs: list[RouteLeg]):
-        self.legs = legs
-        self.length = legs[-1].s_start + legs[-1].length if legs else 0.0
-        self._coeffs = [self._polynomials(leg.curve) for leg in legs]
+class RouteTracker:
+    """The projection of the aircraft onto one glider's route (``project``), warm-started from the last one."""
 
-    @classmethod
-    def from_plan(cls, epp_glider: dict) -> "PlannedRoute":
-        legs, s = [], 0.0
-        for leg in epp_glider["legs"]:
-            curve = PHQuintic.from_control_points(leg["control_points"])
-            legs.append(RouteLeg(leg["from"], leg["to"], curve, s))
-            s += curve.arc_length()
-        return cls(legs)
+    def __init__(self, route: GliderRoute):
+        self.route = route
+        self.legs = route.legs
+        self.s_start = route.leg_starts()
+        self.length = route.arc_length_m
+        self._coeffs = [self._polynomials(leg.curve) for leg in self.legs]
 
     @staticmethod
     def _polynomials(curve: PHQuintic):
@@ -110,7 +94,7 @@ class PlannedRoute:
         tangent = velocity / speed
         cross = (tangent.conjugate() * (p - point)).imag              # positive: p lies to the left
         curvature = (velocity.conjugate() * acceleration).imag / speed ** 3
-        return Projection(leg, t, self.legs[leg].s_start + _horner(s, t).real, point, tangent, curvature, cross)
+        return Projection(leg, t, self.s_start[leg] + _horner(s, t).real, point, tangent, curvature, cross)
 
 
 def _horner(coefficients: list, t: float):

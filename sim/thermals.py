@@ -8,21 +8,20 @@ Allen 2006, with zbar = z / zi:
   downdraft ring  (pi/6) sin(pi r/r2) for r1 < r < 2 r2, scaled by 2.5 (zbar - 0.5) for 0.5 < zbar < 0.9
   environmental sink  w_e = -A_t w_t (1 - s_wd) / (A - A_t), blended outside the core by w (1 - w_e/w_c) + w_e
   and zero above zi. The mean-updraft formula turns negative for zbar > 1/1.1; it is cut to zero there, so an
-  Allen thermal tops out at 0.91 zi. The table's fourth column is k4, as in Allen's own MATLAB listing: with it the profile falls to
-  zero near r = r2 as the paper's figure shows (the fifth column, some ports' k4, leaves a quarter of the peak there).
+  Allen thermal tops out at 0.91 zi. The table's fourth column is k4, as in Allen's own MATLAB listing: with it
+  the profile falls to zero near r = r2 as the paper's figure shows (the fifth column, some ports' k4, leaves a
+  quarter of the peak there).
 Each point feels the thermal whose (drifted) centre is nearest, as in Allen's model. A thermal's centre drifts
 downwind with height at the wind speed over its core rise rate: centre(z) = at + wind * z / w_rise.
 """
 from __future__ import annotations
 
 import math
-import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from planner.scenario import ScenarioError, Table
+from planner.scenario import Environment, Scenario, Thermal, load_scenario
 
 #: Allen 2006 table 1: r1/r2 and (k1, k2, k3, k4) of the bell-shaped profile
 R1R2_SHAPE = np.array([0.14, 0.25, 0.36, 0.47, 0.58, 0.69, 0.80])
@@ -36,21 +35,6 @@ K_SHAPE = np.array([
     [0.6189, 42.7965, 0.7157, -0.0033],
 ])
 SHAPE_BOUNDS = 0.5 * (R1R2_SHAPE[1:] + R1R2_SHAPE[:-1])     # r1/r2 at which the next table row applies
-DEFAULT_W_STAR = 2.0       # m/s, mid-range of Allen's monthly means
-DEFAULT_ZI = 1200.0        # m
-DEFAULT_PEAK = 3.0         # m/s, ArduPilot SITL range 2-5
-DEFAULT_RADIUS = 60.0      # m, ArduPilot SITL range 30-80
-FIELD_MARGIN_M = 1000.0    # the mass balance is kept over the scenario's bounding box grown by this much
-
-
-@dataclass(frozen=True)
-class ThermalSpec:
-    id: str
-    at: tuple[float, float]
-    model: str                 # "allen" or "gaussian"
-    strength_mps: float        # w* (allen) or peak W (gaussian)
-    size_m: float              # zi (allen) or radius R (gaussian)
-    top_m: float               # no updraft above this height
 
 
 def allen_scales(z: np.ndarray, w_star: float, zi: float):
@@ -93,12 +77,13 @@ def gaussian_profile(r: np.ndarray, z: np.ndarray, peak: float, radius: float, t
 
 
 class ThermalField:
-    """Several thermals, an optional uniform wind (thermals drift downwind with height) and environmental sink.
+    """Several thermals (``planner.scenario.Thermal``: place and updraft model), an optional uniform wind
+    (thermals drift downwind with height) and environmental sink.
 
     ``updraft(x, y, z)`` is vectorised over numpy arrays (metres, local x east / y north, z above ground) and gives
     m/s, positive up."""
 
-    def __init__(self, thermals: list[ThermalSpec], wind_mps: tuple[float, float] = (0.0, 0.0),
+    def __init__(self, thermals: list[Thermal], wind_mps: tuple[float, float] = (0.0, 0.0),
                  sink_mps: float = 0.0, area_m2: float | None = None):
         self.thermals = list(thermals)
         self.wind = np.array(wind_mps, dtype=float)
@@ -107,21 +92,28 @@ class ThermalField:
         self._index = {t.id: k for k, t in enumerate(self.thermals)}
         self._tabulate_environment_sink()
 
-    # --- geometry ------------------------------------------------------------------------------------
-    def rise_rate(self, thermal: ThermalSpec) -> float:
-        """Speed at which the thermal's air rises, setting how far it leans downwind."""
-        return thermal.strength_mps
+    @classmethod
+    def of(cls, scenario: Scenario) -> "ThermalField":
+        """The field of a scenario's thermals and environment."""
+        env: Environment = scenario.environment
+        return cls(list(scenario.thermals), env.wind_mps, env.sink_mps, env.area_m2)
 
+    @classmethod
+    def from_scenario(cls, path: str | Path) -> "ThermalField":
+        """The field of a scenario file (a convenience: reads and validates the file with ``load_scenario``)."""
+        return cls.of(load_scenario(path))
+
+    # --- geometry ------------------------------------------------------------------------------------
     def centre(self, thermal_id: str, z) -> np.ndarray:
         """Drifted centre (x, y) of a thermal at height z (vectorised over z: shape (..., 2))."""
         t = self.thermals[self._index[thermal_id]]
         z = np.asarray(z, dtype=float)
-        return np.asarray(t.at) + (z / self.rise_rate(t))[..., None] * self.wind
+        return np.asarray(t.at) + (z / t.rise_rate_mps)[..., None] * self.wind
 
     def centre_at(self, thermal_id: str, z: float) -> complex:
         """``centre`` for one height, as a complex x + iy (the flight loop's fast path)."""
         t = self.thermals[self._index[thermal_id]]
-        lean = z / self.rise_rate(t)
+        lean = z / t.rise_rate_mps
         return complex(t.at[0] + lean * self.wind[0], t.at[1] + lean * self.wind[1])
 
     # --- updraft -------------------------------------------------------------------------------------
@@ -140,7 +132,7 @@ class ThermalField:
                 w[mine] = self._one(t, r[mine], z[mine])
         return w - self.sink_mps
 
-    def _one(self, t: ThermalSpec, r: np.ndarray, z: np.ndarray) -> np.ndarray:
+    def _one(self, t: Thermal, r: np.ndarray, z: np.ndarray) -> np.ndarray:
         if t.model == "gaussian":
             return gaussian_profile(r, z, t.strength_mps, t.size_m, t.top_m)
         w, w_c, _, r2, _ = allen_profile(r, z, t.strength_mps, t.size_m)
@@ -186,7 +178,7 @@ class ThermalField:
         ``updraft`` on random points of every model."""
         best, nearest = math.inf, None
         for t in self.thermals:
-            lean = z / self.rise_rate(t)
+            lean = z / t.rise_rate_mps
             r = math.hypot(x - t.at[0] - lean * self.wind[0], y - t.at[1] - lean * self.wind[1])
             if r < best:
                 best, nearest = r, t
@@ -198,7 +190,7 @@ class ThermalField:
             w = self._allen_at(nearest, best, z)
         return w - self.sink_mps
 
-    def _allen_at(self, t: ThermalSpec, r: float, z: float) -> float:
+    def _allen_at(self, t: Thermal, r: float, z: float) -> float:
         zbar = max(z / t.size_m, 1e-9)
         if zbar >= 1.0:
             return 0.0
@@ -215,59 +207,3 @@ class ThermalField:
             w_e = self._environment_sink_at(z)
             w = w * (1 - w_e / w_c) + w_e
         return w
-
-    # --- construction --------------------------------------------------------------------------------
-    @classmethod
-    def from_scenario(cls, path: str | Path) -> "ThermalField":
-        """The field of a scenario file (validated: a bad value raises ScenarioError naming file and field)."""
-        path = Path(path)
-        try:
-            doc = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            raise ScenarioError(path, "file", str(path), f"cannot be read ({exc})") from None
-        specs = [_thermal_spec(path, i, raw) for i, raw in enumerate(doc.get("thermal", []))]
-        env = Table(path, "environment", doc.get("environment", {}), "environment")
-        wind = (0.0, 0.0)
-        if env.has("wind"):
-            w = Table(path, "environment.wind", env.data["wind"], "wind")
-            wind = wind_vector(w.number("from_deg"), w.number("speed_mps", minimum=0.0))
-        points = [t.at for t in specs] + [tuple(g.get("start", (0, 0))) for g in doc.get("glider", [])]
-        points += [tuple(g.get("goal", (0, 0))) for g in doc.get("glider", [])]
-        area = env.number("area_m2", default=_bounding_area(points), positive=True)
-        return cls(specs, wind, env.number("sink_mps", default=0.0, minimum=0.0), area)
-
-
-def wind_vector(from_deg: float, speed_mps: float) -> tuple[float, float]:
-    """(east, north) velocity of a wind blowing *from* a compass direction."""
-    a = math.radians(from_deg)
-    return (-speed_mps * math.sin(a), -speed_mps * math.cos(a))
-
-
-def _bounding_area(points) -> float:
-    pts = np.array(points, dtype=float).reshape(-1, 2)
-    span = pts.max(axis=0) - pts.min(axis=0) + 2 * FIELD_MARGIN_M if len(pts) else np.array([2e3, 2e3])
-    return float(span[0] * span[1])
-
-
-def _thermal_spec(path: Path, index: int, raw: dict) -> ThermalSpec:
-    t = Table(path, f"thermal[{index}]", raw, "thermal")
-    model = t.text("model", "allen")
-    if model not in ("allen", "gaussian"):
-        t.fail("model", "must be 'allen' or 'gaussian'")
-    gain = t.optional_number("gain_m", minimum=0.0)
-    if model == "allen":
-        for key in ("peak_mps", "radius_m"):
-            if t.has(key):
-                t.fail(key, "belongs to the gaussian model (allen takes w_star_mps and zi_m)")
-        strength = t.number("w_star_mps", DEFAULT_W_STAR, positive=True)
-        size = top = t.number("zi_m", DEFAULT_ZI, positive=True)
-    else:
-        for key in ("w_star_mps",):
-            if t.has(key):
-                t.fail(key, "belongs to the allen model (gaussian takes peak_mps and radius_m)")
-        strength = t.number("peak_mps", DEFAULT_PEAK, positive=True)
-        size = t.number("radius_m", DEFAULT_RADIUS, positive=True)
-        top = t.number("zi_m", math.inf, positive=True)
-    if gain is not None and gain >= top:
-        t.fail("gain_m", f"must be below the thermal's top zi_m = {top:g} m")
-    return ThermalSpec(t.text("id"), t.point("at"), model, strength, size, top)

@@ -7,14 +7,15 @@ import tomllib
 import numpy as np
 import pytest
 
-from planner.aircraft_data import polar_file
-from sim.aircraft import InitialState, new_fdm, read_state, set_air
-from sim.cli import main
+from planner.aircraft import aircraft_folder, polar_file
+from planner.flight_mechanics import G
 from sim.control import InnerLoops
+from sim.jsbsim_io import Airframe, InitialState
+from sim.params import AircraftError, load_params, read_params
 from sim.polar import measure_polar
 from sim.trim import trim_glider
+from soar.cli import main
 
-G = 9.80665
 OURS = "coopsoar-uav"
 
 
@@ -26,8 +27,8 @@ def sgs126_polar():
 def test_sgs126_polar_matches_jsbsims_own_model_by_trim(sgs126_polar):
     assert sgs126_polar["best_glide_ratio"] == pytest.approx(26.0, abs=1.0)
     assert sgs126_polar["best_glide_speed_mps"] == pytest.approx(19.0, abs=1.5)
-    fdm = new_fdm("sgs126")
-    trim = trim_glider(fdm, InitialState(500.0, sgs126_polar["best_glide_speed_mps"], 90.0))
+    airframe = Airframe("sgs126")
+    trim = trim_glider(airframe, InitialState(500.0, sgs126_polar["best_glide_speed_mps"], 90.0))
     assert trim.converged
     by_trim = 1.0 / math.tan(math.radians(-trim.gamma_deg))
     assert sgs126_polar["best_glide_ratio"] == pytest.approx(by_trim, rel=0.01)
@@ -58,36 +59,35 @@ def test_our_model_has_the_specified_performance():
 
 
 def _trimmed(speed=12.0, bank=0.0, height=600.0):
-    fdm = new_fdm(OURS)
-    trim = trim_glider(fdm, InitialState(height, speed, 90.0, bank))
-    return fdm, trim
+    airframe = Airframe(OURS)
+    trim = trim_glider(airframe, InitialState(height, speed, 90.0, bank))
+    return airframe, trim
 
 
 def test_roll_rate_is_at_least_40_deg_per_second():
-    fdm, trim = _trimmed()
-    fdm["fcs/elevator-cmd-norm"] = trim.elevator
-    fdm["fcs/aileron-cmd-norm"] = 1.0
+    airframe, trim = _trimmed()
+    airframe.set_controls(1.0, 0.0, trim.elevator)
     rates = []
     for _ in range(120):
-        fdm.run()
-        rates.append(fdm["velocities/p-rad_sec"])
+        airframe.run()
+        rates.append(airframe.state().roll_rate_rad_s)
     assert math.degrees(max(rates)) >= 40.0
 
 
 def test_spiral_stable_and_phugoid_damped():
-    fdm, trim = _trimmed(bank=10.0)
-    fdm["fcs/elevator-cmd-norm"] = trim.elevator          # controls fixed from here on
-    for _ in range(int(60 / fdm.get_delta_t())):
-        fdm.run()
-    assert abs(math.degrees(fdm["attitude/phi-rad"])) < 5.0       # the bank decays instead of tightening
+    airframe, trim = _trimmed(bank=10.0)
+    airframe.set_controls(0.0, 0.0, trim.elevator)          # controls fixed from here on
+    for _ in range(int(60 / airframe.dt)):
+        airframe.run()
+    assert abs(math.degrees(airframe.state().bank_rad)) < 5.0       # the bank decays instead of tightening
 
-    fdm, trim = _trimmed(speed=14.0)                    # 2 m/s above the trim speed of 12 m/s, elevator fixed
-    trim12 = trim_glider(new_fdm(OURS), InitialState(600.0, 12.0, 90.0))
-    fdm["fcs/elevator-cmd-norm"] = trim12.elevator
+    airframe, trim = _trimmed(speed=14.0)                    # 2 m/s above the trim speed of 12 m/s, elevator fixed
+    trim12 = trim_glider(Airframe(OURS), InitialState(600.0, 12.0, 90.0))
+    airframe.set_controls(0.0, 0.0, trim12.elevator)
     speeds = []
-    for _ in range(int(120 / fdm.get_delta_t())):
-        fdm.run()
-        speeds.append(read_state(fdm).airspeed_mps)
+    for _ in range(int(120 / airframe.dt)):
+        airframe.run()
+        speeds.append(airframe.state().airspeed_mps)
     speeds = np.array(speeds)
     early, late = np.ptp(speeds[: len(speeds) // 4]), np.ptp(speeds[-len(speeds) // 4:])
     assert late < 0.5 * early
@@ -98,15 +98,35 @@ def test_uniform_updraft_gives_updraft_minus_polar_sink(aircraft, speed):
     updraft = 2.0
     still, lifted = [], []
     for w, out in ((0.0, still), (updraft, lifted)):
-        fdm = new_fdm(aircraft)
-        trim = trim_glider(fdm, InitialState(600.0, speed, 90.0))
-        loops = InnerLoops.after_trim(fdm, aircraft, trim.elevator)
-        dt = fdm.get_delta_t()
+        airframe = Airframe(aircraft)
+        trim = trim_glider(airframe, InitialState(600.0, speed, 90.0))
+        loops = InnerLoops(load_params(aircraft).inner, trim.elevator, airframe.state().pitch_rad)
+        dt = airframe.dt
         for step in range(int(40 / dt)):
-            set_air(fdm, w)
-            loops.step(fdm, 0.0, speed, dt)
-            fdm.run()
+            airframe.set_air(w)
+            airframe.set_controls(*loops.step(airframe.state(), 0.0, speed, dt))
+            airframe.run()
             if step * dt > 20:
-                out.append(read_state(fdm).climb_mps)
+                out.append(airframe.state().climb_mps)
     sink = -float(np.mean(still))
     assert float(np.mean(lifted)) == pytest.approx(updraft - sink, abs=0.05)
+
+
+def test_an_aircraft_without_parameters_is_a_clear_error():
+    with pytest.raises(AircraftError, match="has no autopilot parameters"):
+        load_params("no-such-aircraft")
+    assert main(["polar", "no-such-aircraft"]) == 2
+
+
+def test_parameters_name_the_missing_or_out_of_range_entry(tmp_path):
+    text = (aircraft_folder(OURS) / "params.toml").read_text()
+    path = tmp_path / "params.toml"
+    for changed, message in ((text.replace("[inner.pitch_kd_per_rad_s]", "[inner.unused]"), "inner.unused is not a"),
+                             (text.replace("value = 2.0\nrange = [0.2, 20.0]", "value = 99.0\nrange = [0.2, 20.0]"),
+                              r"inner.bank_kp_per_rad.value = 99.0 is outside its range"),
+                             (text.replace("[guidance.course_gain_per_s]", "[guidance.other]"),
+                              "guidance.other is not a parameter")):
+        path.write_text(changed)
+        with pytest.raises(AircraftError, match=message):
+            read_params(path)
+    assert read_params(aircraft_folder(OURS) / "params.toml") == load_params(OURS)

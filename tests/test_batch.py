@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from sim.batch import read_results, results_path
-from sim.cli import main
+from soar.batch import read_results, results_path
+from soar.cli import main
 
 SMOKE = Path(__file__).resolve().parent.parent / "runs" / "sweeps" / "ci-smoke.toml"
 
@@ -56,7 +56,7 @@ def test_derived_scenario_reproduces_its_run(pool_rows, tmp_path):
 
 def test_killed_batch_resumes_without_duplicates(pool_rows, tmp_path):
     _, rows = pool_rows
-    command = [sys.executable, "-m", "sim.cli", "batch", str(SMOKE), "-o", str(tmp_path), "--workers", "1",
+    command = [sys.executable, "-m", "soar", "batch", str(SMOKE), "-o", str(tmp_path), "--workers", "1",
                "--record", "none"]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 120

@@ -13,7 +13,7 @@ import pytest
 from planner.epp import RouteProblem, compass_to_complex, kappa_max, optimise_route
 from planner.ph import bernstein
 from planner.scenario import load_scenario
-from sim.cli import main
+from soar.cli import main
 
 THESIS = Path(__file__).resolve().parent.parent / "runs" / "thesis"
 
@@ -148,7 +148,8 @@ def _bending(doc: dict) -> float:
 
 
 def test_turn_aware_energy_model_trades_length_for_gentler_turns(tmp_path):
-    from planner.aircraft_data import load_polar, turn_sink_coefficient
+    from planner.aircraft import load_polar
+    from planner.flight_mechanics import turn_sink_coefficient
 
     thesis, turning = tmp_path / "thesis.json", tmp_path / "turning.json"
     assert main(["plan", str(THESIS / "s3.toml"), "-o", str(thesis)]) == 0

@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from planner.ph.quintic import PHQuintic
-from sim.cli import main
+from planner.routes import GliderRoute, Leg
 from sim.geodesy import LocalFrame
-from sim.route import PlannedRoute
-from sim.tracks import read_tracks
+from sim.route import RouteTracker
+from soar.cli import main
+from soar.tracks import read_tracks
 
 RUNS = Path(__file__).resolve().parent.parent / "runs"
 
@@ -121,8 +122,7 @@ def test_fast_local_frame_matches_pymap3d():
 
 def test_route_projection_finds_the_nearest_point():
     curve = PHQuintic(0j, 10 + 2j, 6 - 3j, 9 + 4j)
-    route = PlannedRoute.from_plan({"legs": [{"from": "a", "to": "b", "control_points":
-                                              [[p.real, p.imag] for p in curve.control_points()]}]})
+    route = RouteTracker(GliderRoute("g", (Leg("a", "b", curve, 0.0, 0.0),), 0, ""))
     rng = np.random.default_rng(1)
     dense = np.linspace(0.0, 1.0, 20001)
     points = curve.point(dense)

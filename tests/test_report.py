@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.cli import main
-from planner.aircraft_data import load_polar
-from sim.energy import TurnAwareModel
-from sim.report import read_states
-from sim.tracks import read_tracks
+from planner.aircraft import load_polar
+from planner.energy import TurnAwareModel
+from soar.cli import main
+from soar.report import read_states
+from soar.tracks import read_tracks
 
 RUNS = Path(__file__).resolve().parent.parent / "runs"
 VOID = {"meta", "img", "br", "hr", "link", "input"}

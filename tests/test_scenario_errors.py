@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.cli import main
+from soar.cli import main
 
 GOOD = """
 [scenario]
@@ -86,7 +86,7 @@ def test_not_toml_and_missing_file(tmp_path, capsys):
 
 def test_infeasible_scenario_exits_3_naming_gliders(tmp_path):
     text = GOOD.replace("altitude_m = 300.0", "altitude_m = 100.0").replace("gain_m = 100.0", "gain_m = 1.0")
-    result = subprocess.run([sys.executable, "-m", "sim.cli", "plan", str(write(tmp_path, text)),
+    result = subprocess.run([sys.executable, "-m", "soar", "plan", str(write(tmp_path, text)),
                              "-o", str(tmp_path / "p.json")], capture_output=True, text=True)
     assert result.returncode == 3
     assert "g1" in result.stderr and "cannot reach the goal" in result.stderr

@@ -16,9 +16,9 @@ import pytest
 import rerun.chunk
 from mcap.reader import make_reader
 
-from sim.cli import main
-from sim.record.check import json_decoder_factory, recover
-from sim.tracks import read_tracks
+from soar.cli import main
+from soar.record.check import json_decoder_factory, recover
+from soar.tracks import read_tracks
 
 RUNS = Path(__file__).resolve().parent.parent / "runs"
 FOXGLOVE = {"pose": "foxglove.PoseInFrame", "tf": "foxglove.FrameTransform", "fix": "foxglove.LocationFix",
@@ -119,7 +119,7 @@ def test_soar_check_says_complete(run, capsys):
 
 
 def _start_flight(out: Path) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "sim.cli", "fly", str(RUNS / "thesis" / "s1.toml"), "-o",
+    return subprocess.Popen([sys.executable, "-m", "soar", "fly", str(RUNS / "thesis" / "s1.toml"), "-o",
                              str(out), "--rerun", "off"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
 

@@ -7,15 +7,20 @@ import math
 import numpy as np
 import pytest
 
-from planner.scenario import ScenarioError
-from sim.cli import main
-from sim.thermals import ThermalField, ThermalSpec, allen_profile, wind_vector
+from planner.scenario import ScenarioError, Thermal, wind_vector
+from sim.thermals import ThermalField, allen_profile
+from soar.cli import main
 
 ZI = 1200.0
 
 
+def spec(ident, at, model, strength, size, top) -> Thermal:
+    """A thermal of the scenario model with only its physics given (no gain planned)."""
+    return Thermal(ident, at, 0.0, None, model, strength, size, top)
+
+
 def allen(w_star=2.5, zi=ZI, at=(0.0, 0.0), **field):
-    return ThermalField([ThermalSpec("t1", at, "allen", w_star, zi, zi)], **field)
+    return ThermalField([spec("t1", at, "allen", w_star, zi, zi)], **field)
 
 
 @pytest.mark.parametrize("z", [100.0, 300.0, 600.0, 800.0, 1000.0])
@@ -59,19 +64,19 @@ def test_environmental_sink_keeps_the_mass_balance(z):
     W = field.updraft(X, Y, np.full_like(X, z))
     assert W.min() < 0 < W.max()
     assert abs(W.sum()) < 0.1 * W[W > 0].sum()            # net flux within 10 % of the rising flux
-    assert abs(ThermalField([ThermalSpec("t1", (0.0, 0.0), "allen", 2.5, ZI, ZI)]).updraft(X, Y, z + 0 * X).sum()) \
+    assert abs(ThermalField([spec("t1", (0.0, 0.0), "allen", 2.5, ZI, ZI)]).updraft(X, Y, z + 0 * X).sum()) \
         > abs(W.sum())                                     # and far closer to balance than without the sink
 
 
 def test_gaussian_model_is_arducopter_style():
-    field = ThermalField([ThermalSpec("g", (100.0, -50.0), "gaussian", 3.0, 60.0, math.inf)])
+    field = ThermalField([spec("g", (100.0, -50.0), "gaussian", 3.0, 60.0, math.inf)])
     r = np.array([0.0, 60.0, 120.0])
     w = field.updraft(100.0 + r, np.full(3, -50.0), np.full(3, 400.0))
     assert w == pytest.approx(3.0 * np.exp(-(r / 60.0) ** 2))
 
 
 def test_uniform_environmental_sink_is_added_everywhere():
-    field = ThermalField([ThermalSpec("g", (0.0, 0.0), "gaussian", 3.0, 60.0, math.inf)], sink_mps=0.4)
+    field = ThermalField([spec("g", (0.0, 0.0), "gaussian", 3.0, 60.0, math.inf)], sink_mps=0.4)
     assert field.updraft(5000.0, 0.0, 100.0) == pytest.approx(-0.4)
     assert field.updraft(0.0, 0.0, 100.0) == pytest.approx(2.6)
 
@@ -147,9 +152,9 @@ def test_soar_field_draws_map_and_profile(tmp_path):
 
 def test_fast_one_point_path_equals_the_vectorised_field():
     rng = np.random.default_rng(7)
-    specs = [ThermalSpec("a", (0.0, 0.0), "allen", 2.5, 1200.0, 1200.0),
-             ThermalSpec("b", (700.0, 300.0), "gaussian", 3.0, 60.0, 900.0),
-             ThermalSpec("c", (-400.0, 600.0), "allen", 1.8, 900.0, 900.0)]
+    specs = [spec("a", (0.0, 0.0), "allen", 2.5, 1200.0, 1200.0),
+             spec("b", (700.0, 300.0), "gaussian", 3.0, 60.0, 900.0),
+             spec("c", (-400.0, 600.0), "allen", 1.8, 900.0, 900.0)]
     for field in (ThermalField(specs, wind_vector(200.0, 3.0), 0.2, 4000.0 ** 2), ThermalField(specs[:1]),
                   ThermalField(specs[1:2], sink_mps=0.3), ThermalField([])):
         x, y, z = rng.uniform(-900, 1500, 5000), rng.uniform(-600, 1300, 5000), rng.uniform(-5, 1300, 5000)

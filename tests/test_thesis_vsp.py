@@ -8,7 +8,7 @@ import pytest
 
 from planner.scenario import load_scenario
 from planner.vsp import SOLVERS, plan_visits
-from sim.cli import main
+from soar.cli import main
 
 THESIS = Path(__file__).resolve().parent.parent / "runs" / "thesis"
 

@@ -5,11 +5,11 @@ import math
 
 import pytest
 from hypothesis import HealthCheck, given, settings
+from strategies import scenarios
 
 from planner.scenario import Glider, InterestPoint, Scenario, Thermal
 from planner.vsp import SOLVERS
 from planner.vsp.problem import VspProblem
-from strategies import scenarios
 
 FAST = ["blgs", "dp"]
 

@@ -13,11 +13,12 @@ import sys
 import threading
 from pathlib import Path
 
-from planner.plan import (InfeasibleScenario, load_plan, plan_scenario, require_flyable, route_problems_in,
-                          summary_lines, write_plan)
+import planner
+from planner.planning import InfeasibleScenario, route_problems, summary_lines
+from planner.plans import write_plan
 from planner.scenario import ScenarioError, load_scenario
 from planner.vsp import SOLVERS
-from sim.aircraft import AircraftError
+from sim.params import AircraftError
 
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
@@ -26,56 +27,42 @@ EXIT_FLIGHT_FAILED = 4
 
 def _plan(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    document = plan_scenario(scenario, args.solver, args.vsp_only)
+    result = planner.plan(scenario, args.solver, args.vsp_only)
     out = Path(args.output) if args.output else Path("out") / scenario.name / "plan.json"
-    write_plan(document, out)
-    print("\n".join(summary_lines(document)))
+    write_plan(result, out)
+    print("\n".join(summary_lines(result)))
     print(f"wrote {out}")
     if args.png:
-        from sim.pictures import draw_plan   # matplotlib only when a picture is asked for
+        from soar.pictures import draw_plan  # matplotlib only when a picture is asked for
 
-        print(f"wrote {draw_plan(scenario, document, args.png, control_polygons=args.control_polygons)}")
-    problems = route_problems_in(document)
+        print(f"wrote {draw_plan(scenario, result, args.png, control_polygons=args.control_polygons)}")
+    problems = route_problems(result)
     for line in problems:
         print(f"route infeasible: {line}", file=sys.stderr)
     return EXIT_INFEASIBLE if problems else 0
 
 
 def _fly(args: argparse.Namespace) -> int:
-    from sim.flight import fly_plan
-    from sim.record import open_recorders
-    from sim.summary import mission_summary, summary_table, write_summary
-    from sim.thermals import ThermalField
-    from sim.tracks import write_tracks
+    from soar.mission import run_mission
+    from soar.report import build_report
+    from soar.summary import summary_table
 
     mode = args.rerun[0]
     if mode not in ("save", "spawn", "connect", "off") or (mode == "connect") != (len(args.rerun) == 2) \
             or (mode != "connect" and len(args.rerun) != 1):
         print(f"error: --rerun {' '.join(args.rerun)}: give save, spawn, connect ADDR or off", file=sys.stderr)
         return EXIT_BAD_INPUT
-    scenario = load_scenario(args.scenario)
-    air = ThermalField.from_scenario(args.scenario)
-    document = load_plan(args.plan, scenario) if args.plan else plan_scenario(scenario)
-    require_flyable(document)
-    out = Path(args.output) if args.output else Path("out") / scenario.name
-    write_plan(document, out / "plan.json")
+    out = Path(args.output) if args.output else Path("out") / load_scenario(args.scenario).name
     live = tuple(args.rerun) if mode in ("spawn", "connect") else ()
-    recorders = open_recorders(out, scenario, document, args.seed, args.scenario, air,
-                               "mcap" if mode == "off" else "all", live)
-    flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
-    summary = mission_summary(scenario, document, flights, args.seed)
-    write_summary(summary, out / "summary.json")
-    write_tracks(flights, out / "tracks.npz")
-    print("\n".join(summary_table(summary)))
+    result = run_mission(args.scenario, out, args.seed, args.plan, "mcap" if mode == "off" else "all", live)
+    print("\n".join(summary_table(result.summary)))
     print(f"wrote {out / 'summary.json'}")
-    from sim.report import build_report
-
     print(f"wrote {build_report(out, args.scenario)[1]}")
-    return 0 if all(f.outcome == "goal" for f in flights) else EXIT_FLIGHT_FAILED
+    return 0 if result.all_at_goal else EXIT_FLIGHT_FAILED
 
 
 def _batch(args: argparse.Namespace) -> int:
-    from sim.batch import read_results, run_batch
+    from soar.batch import read_results, run_batch
 
     path = run_batch(args.sweep, args.output or Path("out") / Path(args.sweep).stem, workers=args.workers,
                      scheduler=args.scheduler, dask_local=args.dask_local, record=args.record)
@@ -87,7 +74,7 @@ def _batch(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from sim.report import build_report
+    from soar.report import build_report
 
     md, page = build_report(args.folder, args.scenario)
     print(f"wrote {md}\nwrote {page}")
@@ -95,7 +82,7 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from sim.record.check import check_run
+    from soar.record.check import check_run
 
     lines, complete = check_run(args.folder)
     print("\n".join(lines))
@@ -103,9 +90,10 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _polar(args: argparse.Namespace) -> int:
-    from planner.aircraft_data import polar_file
-    from sim.aircraft import aircraft_dir
-    from sim.polar import draw_polar, measure_polar, write_polar
+    from planner.aircraft import polar_file
+    from sim.jsbsim_io import aircraft_dir
+    from sim.polar import measure_polar
+    from soar.pictures import draw_polar
 
     aircraft_dir(args.aircraft)                       # unknown aircraft: one-line error before any work
     document = measure_polar(args.aircraft, args.bank_limit)
@@ -121,12 +109,24 @@ def _polar(args: argparse.Namespace) -> int:
     return 0
 
 
+def write_polar(document: dict, path: str | Path) -> Path:
+    """polar.toml, with a header saying where it comes from."""
+    import tomli_w
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    header = (f"# Glide polar of {document['aircraft']}, measured by `soar polar {document['aircraft']}` "
+              "(flown in JSBSim; do not edit by hand)\n")
+    path.write_text(header + tomli_w.dumps(document), encoding="utf-8")
+    return path
+
+
 def _field(args: argparse.Namespace) -> int:
-    from sim.pictures import draw_field
     from sim.thermals import ThermalField
+    from soar.pictures import draw_field
 
     scenario = load_scenario(args.scenario)
-    field = ThermalField.from_scenario(args.scenario)
+    field = ThermalField.of(scenario)
     print(f"wrote {draw_field(scenario, field, args.alt, args.png)}")
     return 0
 

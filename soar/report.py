@@ -4,29 +4,32 @@ flight.mcap (the flown states are read back from the MCAP), so it works on any r
 
 Energy bookkeeping, per glider and per leg (cruise = everything but circling in thermals):
 * thesis model: planned arc length / planned glide ratio (straight glide, gains at thermals);
-* turn-aware model (``sim.energy.TurnAwareModel``): the measured polar's sink at the bank each PH curve's
+* turn-aware model (``planner.energy.TurnAwareModel``): the measured polar's sink at the bank each PH curve's
   curvature needs, integrated along the curve;
 * flown: the height lost in cruise, the lift the air gave on the way (integral of the updraft felt), and their sum,
   the air-relative loss that both models predict.
 """
 from __future__ import annotations
 
-import base64
 import html
-import io
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
+from planner.aircraft import load_polar
+from planner.energy import PlanEnergyModel, TurnAwareModel
+from planner.plans import Plan, read_plan
+from planner.routes import GliderRoute
 from planner.scenario import Scenario, load_scenario
-from planner.aircraft_data import load_polar
-from sim.energy import PlanEnergyModel, TurnAwareModel, cruise_steps, height_budget
-from sim.flight import RECORD_FIELDS
-from sim.record.check import json_decoder_factory
-from sim.record.mcap_log import planned_route_3d
+from sim.modes import Mode
+from sim.records import RECORD_FIELDS, cruise_steps, height_budget
 from sim.thermals import ThermalField
+from soar import html as page_html
+from soar.pictures import png_bytes
+from soar.record.check import json_decoder_factory
+from soar.record.common import planned_route_3d
+from soar.summary import percent_error
 
 
 def read_states(mcap_path: Path) -> dict[str, dict[str, np.ndarray]]:
@@ -45,32 +48,28 @@ def read_states(mcap_path: Path) -> dict[str, dict[str, np.ndarray]]:
     return {g: {k: np.array(r, dtype=float)[:, i] for i, k in enumerate(RECORD_FIELDS)} for g, r in rows.items()}
 
 
-def leg_rows(scenario: Scenario, epp: dict, track: dict, turn_aware: TurnAwareModel) -> list[dict]:
+def leg_rows(scenario: Scenario, route: GliderRoute, track: dict, turn_aware: TurnAwareModel) -> list[dict]:
     """The per-leg table: estimates of both models against what was flown on that leg."""
     glide = scenario.planner.glide_ratio
     mode, leg, t = track["mode"], track["leg"], track["t"]
     xy = track["x"] + 1j * track["y"]
     cruise = cruise_steps(track)
     out = []
-    for j, planned in enumerate(epp["legs"]):
+    for j, planned in enumerate(route.legs):
         step = (leg[1:] == j) & (leg[:-1] == j) & cruise
         flown, lift = height_budget(track, step)
         air = flown + lift
-        thesis, turning = planned["arc_length_m"] / glide, turn_aware.leg_loss(planned["control_points"])
-        on_leg = (leg == j) & (mode != 1)
+        thesis, turning = planned.arc_length_m / glide, turn_aware.leg_loss(planned.curve)
+        on_leg = (leg == j) & (mode != Mode.THERMAL)
         out.append({
-            "leg": f"{planned['from']} → {planned['to']}", "straight_m": planned["straight_line_m"],
-            "planned_m": planned["arc_length_m"], "flown_m": float(np.sum(np.abs(np.diff(xy))[step])),
+            "leg": f"{planned.start_id} → {planned.end_id}", "straight_m": planned.straight_line_m,
+            "planned_m": planned.arc_length_m, "flown_m": float(np.sum(np.abs(np.diff(xy))[step])),
             "thesis_m": thesis, "turn_aware_m": turning, "flown_loss_m": flown, "lift_m": lift, "air_loss_m": air,
-            "thesis_err_m": thesis - air, "thesis_err_pct": _pct(thesis, air),
-            "turn_err_m": turning - air, "turn_err_pct": _pct(turning, air),
+            "thesis_err_m": thesis - air, "thesis_err_pct": percent_error(thesis, air),
+            "turn_err_m": turning - air, "turn_err_pct": percent_error(turning, air),
             "xtrack_max_m": float(np.nanmax(np.abs(track["cross_track_m"][on_leg]))) if on_leg.any() else 0.0,
             "time_s": float(np.sum(np.diff(t)[step]))})
     return out
-
-
-def _pct(predicted: float, flown: float) -> float:
-    return 100.0 * (predicted - flown) / flown if flown else math.nan
 
 
 def verdict(scenario: Scenario, glider: dict, turn_aware: TurnAwareModel, wind: bool) -> tuple[str, dict]:
@@ -96,17 +95,8 @@ def verdict(scenario: Scenario, glider: dict, turn_aware: TurnAwareModel, wind: 
 
 
 # --- pictures ------------------------------------------------------------------------------------------
-def _png(fig) -> bytes:
-    from sim.pictures import plt
-
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return buffer.getvalue()
-
-
-def map_picture(scenario: Scenario, document: dict, tracks: dict, air: ThermalField, reached: set) -> bytes:
-    from sim.pictures import plt
+def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField, reached: set) -> bytes:
+    from soar.pictures import plt
 
     heights = np.concatenate([t["height_m"] for t in tracks.values()])
     z = float(np.median(heights)) if len(heights) else 100.0
@@ -119,11 +109,11 @@ def map_picture(scenario: Scenario, document: dict, tracks: dict, air: ThermalFi
     limit = max(float(np.abs(W).max()), 0.1)
     image = ax.pcolormesh(X, Y, W, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto", alpha=0.6)
     fig.colorbar(image, ax=ax, label=f"updraft at {z:.0f} m [m/s]")
-    for k, g in enumerate(document["epp"]["gliders"]):
+    for k, g in enumerate(plan.routes.gliders):
         route = planned_route_3d(g, PlanEnergyModel(scenario, g), 0.0)
-        ax.plot(route[:, 0], route[:, 1], "--", color=f"C{k}", lw=1.2, label=f"{g['id']} planned")
-        if g["id"] in tracks:
-            ax.plot(tracks[g["id"]]["x"], tracks[g["id"]]["y"], "-", color=f"C{k}", lw=1.6, label=f"{g['id']} flown")
+        ax.plot(route[:, 0], route[:, 1], "--", color=f"C{k}", lw=1.2, label=f"{g.id} planned")
+        if g.id in tracks:
+            ax.plot(tracks[g.id]["x"], tracks[g.id]["y"], "-", color=f"C{k}", lw=1.6, label=f"{g.id} flown")
     for p in scenario.interest_points:
         ax.scatter(*p.at, marker="s", s=90, facecolors="none", edgecolors="green" if p.id in reached else "red")
         ax.annotate(f"{p.id} ({'reached' if p.id in reached else 'missed'})", p.at, xytext=(6, 6),
@@ -136,26 +126,16 @@ def map_picture(scenario: Scenario, document: dict, tracks: dict, air: ThermalFi
     ax.set_ylabel("y north [m]")
     ax.legend(fontsize=8, loc="best")
     ax.set_title(f"{scenario.name}: planned routes and flown tracks")
-    return _png(fig)
+    return png_bytes(fig)
 
 
-def turn_aware_profile(epp: dict, turn_aware: TurnAwareModel) -> tuple[np.ndarray, np.ndarray]:
-    """(s, cumulative cruise loss) of the turn-aware model along the whole planned route."""
-    s_parts, loss_parts, s0, loss0 = [], [], 0.0, 0.0
-    for leg in epp["legs"]:
-        s, loss = turn_aware.leg_profile(leg["control_points"])
-        s_parts.append(s0 + s)
-        loss_parts.append(loss0 + loss)
-        s0, loss0 = s0 + leg["arc_length_m"], loss0 + loss[-1]
-    return np.concatenate(s_parts), np.concatenate(loss_parts)
-
-
-def height_picture(scenario: Scenario, epp: dict, track: dict, turn_aware: TurnAwareModel, start: float) -> bytes:
+def height_picture(scenario: Scenario, route: GliderRoute, track: dict, turn_aware: TurnAwareModel,
+                   start: float) -> bytes:
     """Height against planned arc length: thesis prediction, turn-aware prediction and flight."""
-    from sim.pictures import plt
+    from soar.pictures import plt
 
-    plan = PlanEnergyModel(scenario, epp)
-    s, turning_loss = turn_aware_profile(epp, turn_aware)
+    plan = PlanEnergyModel(scenario, route)
+    s, turning_loss = turn_aware.route_profile(route)
     gains = np.array([plan.gained_by(x - 1e-6) for x in s])
     fig, ax = plt.subplots(figsize=(9, 4.5))
     ax.plot(s, start - s / plan.glide_ratio + gains, "--", label="thesis model (straight glide at the planned L/D)")
@@ -163,10 +143,10 @@ def height_picture(scenario: Scenario, epp: dict, track: dict, turn_aware: TurnA
     ax.plot(track["s_m"], track["height_m"], "-", lw=1.5, label="flown (JSBSim)")
     ax.set_xlabel("planned arc length s [m]")
     ax.set_ylabel("height above ground [m]")
-    ax.set_title(f"{epp['id']}: height against planned arc length")
+    ax.set_title(f"{route.id}: height against planned arc length")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 # --- documents -----------------------------------------------------------------------------------------
@@ -194,39 +174,37 @@ def _md_table(rows: list[dict], columns) -> str:
 
 
 def _html_table(rows: list[dict], columns) -> str:
-    head = "".join(f"<th>{html.escape(name)}</th>" for _, name, _ in columns)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in _cells(r, columns)) + "</tr>"
-                   for r in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    return page_html.table([name for _, name, _ in columns],
+                           [[html.escape(c) for c in _cells(r, columns)] for r in rows])
 
 
-def glider_section(scenario, epp, glider, track, turn_aware, wind) -> dict:
-    legs = leg_rows(scenario, epp, track, turn_aware)
+def glider_section(scenario, route: GliderRoute, glider, track, turn_aware, wind) -> dict:
+    legs = leg_rows(scenario, route, track, turn_aware)
     text, causes = verdict(scenario, glider, turn_aware, wind)
     air = glider["air_relative_cruise_loss_m"]
     return {
         "id": glider["id"], "legs": legs, "verdict": text, "causes": causes,
-        "thesis_cruise_err_pct": _pct(glider["predicted_cruise_loss_thesis_m"], air),
-        "turn_aware_cruise_err_pct": _pct(glider["predicted_cruise_loss_turn_aware_m"], air),
-        "height_png": height_picture(scenario, epp, track, turn_aware, glider["start_height_m"]),
+        "thesis_cruise_err_pct": percent_error(glider["predicted_cruise_loss_thesis_m"], air),
+        "turn_aware_cruise_err_pct": percent_error(glider["predicted_cruise_loss_turn_aware_m"], air),
+        "height_png": height_picture(scenario, route, track, turn_aware, glider["start_height_m"]),
     }
 
 
 def build_report(folder: str | Path, scenario_path: str | Path | None = None) -> tuple[Path, Path]:
     """Write report.md (with its PNGs beside it) and a self-contained report.html for a run folder."""
     folder = Path(folder)
-    document = json.loads((folder / "plan.json").read_text())
+    plan = read_plan(folder / "plan.json")
     summary = json.loads((folder / "summary.json").read_text())
     scenario_file = Path(scenario_path) if scenario_path else _attached_scenario(folder)
-    scenario, air = load_scenario(scenario_file), ThermalField.from_scenario(scenario_file)
+    scenario = load_scenario(scenario_file)
+    air = ThermalField.of(scenario)
     tracks = read_states(folder / "flight.mcap")
     turn_aware = TurnAwareModel(load_polar(scenario.aircraft), scenario.planner.cruise_speed_mps)
     wind = bool(np.any(air.wind))
     reached = {i for g in summary["gliders"] for i in g["interest_points_reached"]}
-    epp = {g["id"]: g for g in document["epp"]["gliders"]}
-    sections = [glider_section(scenario, epp[g["id"]], g, tracks[g["id"]], turn_aware, wind)
+    sections = [glider_section(scenario, plan.route(g["id"]), g, tracks[g["id"]], turn_aware, wind)
                 for g in summary["gliders"]]
-    pictures = {"report_map.png": map_picture(scenario, document, tracks, air, reached)}
+    pictures = {"report_map.png": map_picture(scenario, plan, tracks, air, reached)}
     pictures |= {f"report_height_{s['id']}.png": s["height_png"] for s in sections}
     for name, data in pictures.items():
         (folder / name).write_bytes(data)
@@ -290,9 +268,9 @@ def _markdown(scenario: Scenario, summary: dict, sections: list[dict]) -> str:
 
 def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dict) -> str:
     def img(name):
-        return f'<img alt="{name}" src="data:image/png;base64,{base64.b64encode(pictures[name]).decode()}">'
+        return page_html.image(name, pictures[name])
 
-    parts = [f"<h1>Energy report: {html.escape(scenario.name)}</h1>", f"<p>{html.escape(_intro(scenario, summary))}</p>",
+    parts = [f"<p>{html.escape(_intro(scenario, summary))}</p>",
              _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), img("report_map.png")]
     for g, s in zip(summary["gliders"], sections):
         causes = "".join(f"<li>{html.escape(k)}: {v:+.1f}</li>" for k, v in s["causes"].items())
@@ -303,9 +281,4 @@ def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dic
                   img(f"report_height_{g['id']}.png"), "<h3>Legs</h3>", _html_table(s["legs"], LEG_COLUMNS),
                   "<h3>Thermals</h3>", _html_table(g["thermals"], THERMAL_COLUMNS) if g["thermals"] else "<p>none</p>",
                   "<h3>Causes of the difference from the thesis prediction (m of height)</h3>", f"<ul>{causes}</ul>"]
-    style = ("body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;margin:1em 0;"
-             "font-size:13px}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}th{background:#eee}"
-             "img{max-width:100%}")
-    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Energy report: "
-            f"{html.escape(scenario.name)}</title><style>{style}</style></head><body>\n" + "\n".join(parts)
-            + "\n</body></html>\n")
+    return page_html.page(f"Energy report: {scenario.name}", parts)

@@ -7,34 +7,42 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.aircraft import load_polar
+from planner.energy import PlanEnergyModel, TurnAwareModel
+from planner.plans import GliderVisits, Plan, finite_or_null
+from planner.routes import GliderRoute
 from planner.scenario import Scenario
-from planner.aircraft_data import load_polar
-from planner.plan import finite_or_null
-from sim.energy import PlanEnergyModel, TurnAwareModel, cruise_steps, height_budget
 from sim.flight import GliderFlight
+from sim.modes import Mode
+from sim.records import cruise_steps, height_budget
+
+
+def percent_error(predicted: float, flown: float) -> float:
+    """(predicted - flown) / flown in per cent, NaN when nothing was flown."""
+    return 100.0 * (predicted - flown) / flown if flown else float("nan")
 
 
 def cruise_energy(records: dict) -> dict:
-    """Height budget of the cruise (everything but circling), see ``sim.energy.height_budget``."""
+    """Height budget of the cruise (everything but circling), see ``sim.records.height_budget``."""
     flown, lift = height_budget(records, cruise_steps(records))
     return {"flown_cruise_loss_m": flown, "lift_en_route_m": lift, "air_relative_cruise_loss_m": flown + lift}
 
 
-def glider_summary(scenario: Scenario, epp_glider: dict, vsp_glider: dict, flight: GliderFlight) -> dict:
+def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits, flight: GliderFlight) -> dict:
     r = flight.records
-    plan_model = PlanEnergyModel(scenario, epp_glider)
+    plan_model = PlanEnergyModel(scenario, route)
     turn_aware = TurnAwareModel(load_polar(scenario.aircraft), scenario.planner.cruise_speed_mps)
-    turn_aware_cruise = sum(turn_aware.leg_loss(leg["control_points"]) for leg in epp_glider["legs"])
+    turn_aware_cruise = sum(turn_aware.leg_loss(leg.curve) for leg in route.legs)
     planned_gains = plan_model.gained_by(plan_model.arc_length_m)
-    cruise = r["mode"] == 0
+    cruise = r["mode"] == Mode.CRUISE
     cross = r["cross_track_m"][cruise]
-    planned_ips = [i for i in vsp_glider["sequence"] if i in {p.id for p in scenario.interest_points}]
+    planned_ips = [i for i in visits.sequence if i in {p.id for p in scenario.interest_points}]
     reached = [e["id"] for e in flight.events if e["type"] == "interest_point_passed"]
     return {
         "id": flight.id,
         "outcome": flight.outcome,
         "outcome_detail": flight.detail,
-        "planned_arc_m": epp_glider["arc_length_m"],
+        "planned_arc_m": route.arc_length_m,
         "flown_distance_m": flight.flown_distance_m,
         "start_height_m": flight.start_height_m,
         "final_height_m": flight.final_height_m,
@@ -62,15 +70,14 @@ def glider_summary(scenario: Scenario, epp_glider: dict, vsp_glider: dict, fligh
     }
 
 
-def mission_summary(scenario: Scenario, document: dict, flights: list[GliderFlight], seed: int) -> dict:
-    by_id = {g["id"]: g for g in document["vsp"]["gliders"]}
+def mission_summary(scenario: Scenario, plan: Plan, flights: list[GliderFlight], seed: int) -> dict:
     return {
         "scenario": scenario.name,
         "seed": seed,
         "aircraft": scenario.aircraft,
         "versions": {p: version(p) for p in ("coopsoar", "jsbsim", "numpy")},
-        "gliders": [glider_summary(scenario, g, by_id[g["id"]], f)
-                    for g, f in zip(document["epp"]["gliders"], flights)],
+        "gliders": [glider_summary(scenario, route, plan.visits.glider(route.id), f)
+                    for route, f in zip(plan.routes.gliders, flights)],
     }
 
 

@@ -2,12 +2,14 @@
 errors (thesis against turn-aware), arrival-height margins, and the worst runs with links to their folders."""
 from __future__ import annotations
 
-import base64
 import html
 import math
 from pathlib import Path
 
 import numpy as np
+
+from soar import html as page_html
+from soar.pictures import plt, png_bytes
 
 WORST = 5
 
@@ -18,10 +20,6 @@ def _numbers(rows: list[dict], key: str) -> np.ndarray:
 
 
 def _picture(rows: list[dict]) -> bytes:
-    import io
-
-    from sim.pictures import plt
-
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     for key, label in (("cruise_error_thesis_pct", "thesis"), ("cruise_error_turn_aware_pct", "turn-aware")):
         values = _numbers(rows, key)
@@ -35,10 +33,7 @@ def _picture(rows: list[dict]) -> bytes:
         b.hist(margins, bins=15, color="C2")
     b.set_xlabel("arrival height above ground [m]")
     b.set_ylabel("gliders")
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return buffer.getvalue()
+    return png_bytes(fig)
 
 
 def _stats(rows: list[dict]) -> list[tuple[str, str]]:
@@ -81,20 +76,17 @@ def write_batch_report(rows: list[dict], out: Path, name: str) -> tuple[Path, Pa
            f"{_fmt(r.get('cruise_error_turn_aware_pct'))} | {_fmt(r.get('cruise_error_thesis_pct'))} | "
            f"{_fmt(r.get('arrival_height_m'))} | {(r.get('error') or r.get('detail') or '')[:120]} |" for r in worst]
     (out / "batch-report.md").write_text("\n".join(md) + "\n", encoding="utf-8")
-    cells = "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(v)}</td></tr>" for k, v in stats)
-    worst_rows = "".join(
-        f"<tr><td><a href=\"{html.escape(r['run_id'])}/\">{html.escape(r['run_id'])}</a></td>"
-        f"<td>{html.escape(str(r.get('glider', '')))}</td><td>{html.escape(r['outcome'])}</td>"
-        f"<td>{_fmt(r.get('cruise_error_turn_aware_pct'))}</td><td>{_fmt(r.get('cruise_error_thesis_pct'))}</td>"
-        f"<td>{_fmt(r.get('arrival_height_m'))}</td>"
-        f"<td>{html.escape((r.get('error') or r.get('detail') or '')[:120])}</td></tr>" for r in worst)
-    page = (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Batch report: {html.escape(name)}"
-            "</title><style>body{font-family:sans-serif;margin:2em}td,th{border:1px solid #bbb;padding:3px 6px}"
-            "table{border-collapse:collapse}img{max-width:100%}</style></head><body>"
-            f"<h1>Batch report: {html.escape(name)}</h1><table>{cells}</table>"
-            f"<img alt=\"distributions\" src=\"data:image/png;base64,{base64.b64encode(png).decode()}\">"
-            "<h2>Worst runs</h2><table><tr><th>run</th><th>glider</th><th>outcome</th><th>turn-aware err %</th>"
-            f"<th>thesis err %</th><th>arrival m</th><th>detail</th></tr>{worst_rows}</table></body></html>\n")
+    cells = [[html.escape(k), html.escape(v)] for k, v in stats]
+    worst_rows = [[f"<a href=\"{html.escape(r['run_id'])}/\">{html.escape(r['run_id'])}</a>",
+                   html.escape(str(r.get('glider', ''))), html.escape(r['outcome']),
+                   _fmt(r.get('cruise_error_turn_aware_pct')), _fmt(r.get('cruise_error_thesis_pct')),
+                   _fmt(r.get('arrival_height_m')), html.escape((r.get('error') or r.get('detail') or '')[:120])]
+                  for r in worst]
+    page = page_html.page(f"Batch report: {name}", [
+        page_html.table(["quantity", "value"], cells), page_html.image("distributions", png),
+        "<h2>Worst runs</h2>",
+        page_html.table(["run", "glider", "outcome", "turn-aware err %", "thesis err %", "arrival m", "detail"],
+                        worst_rows)])
     (out / "batch-report.html").write_text(page, encoding="utf-8")
     return out / "batch-report.md", out / "batch-report.html"
 

@@ -1,53 +1,28 @@
-"""The plan's energy model along a route, for comparison with the flown height: a straight glide at the
-planned glide ratio over the planned arc length, with each planned thermal gain credited at its waypoint."""
+"""The plan's energy models along a route, for comparison with the flown height.
+
+* :class:`PlanEnergyModel` — the thesis's bookkeeping: a straight glide at the planned glide ratio over the
+  planned arc length, with each planned thermal gain credited at its waypoint.
+* :class:`TurnAwareModel` — ours: the measured polar's sink at the bank each PH curve's curvature needs,
+  integrated along the curve.
+"""
 from __future__ import annotations
 
 import bisect
-import math
 
 import numpy as np
 
-from planner.aircraft_data import turn_sink_coefficient
+from planner.flight_mechanics import G, turn_sink_coefficient
 from planner.ph.quintic import PHQuintic
-from planner.scenario import Scenario
+from planner.routes import GliderRoute
+from planner.scenario import Glider, Scenario
 
-G = 9.80665
 
-
-def start_height_m(scenario: Scenario, glider) -> float:
+def start_height_m(scenario: Scenario, glider: Glider) -> float:
     """Height above ground at the start: altitude_m, or the height a range of energy_m needs at the planned
     glide ratio, on top of the reserve."""
     if glider.altitude_m is not None:
         return glider.altitude_m
     return scenario.planner.reserve_m + glider.energy_m / scenario.planner.glide_ratio
-
-
-class HeldProgress:
-    """Planned arc length s reached by each glider: the latest record's, held through circling (where the
-    records carry NaN, the glider being off the route at a thermal)."""
-
-    def __init__(self):
-        self.s: dict[str, float] = {}
-
-    def update(self, glider: str, s: float) -> float:
-        if math.isfinite(s):
-            self.s[glider] = s
-        return self.s.get(glider, 0.0)
-
-
-def cruise_steps(records: dict) -> np.ndarray:
-    """Mask over the intervals between consecutive records that are flown in cruise (neither end circling)."""
-    mode = records["mode"]
-    return (mode[1:] != 1) & (mode[:-1] != 1)
-
-
-def height_budget(records: dict, steps: np.ndarray) -> tuple[float, float]:
-    """Over the record intervals selected by ``steps``: the height lost, and the lift the air gave on the way
-    (integral of the updraft felt). Their sum is the loss relative to the air that the energy models predict."""
-    h, w, t = records["height_m"], records["updraft_mps"], records["t"]
-    flown = float(np.sum(-np.diff(h)[steps]))
-    lift = float(np.sum((0.5 * (w[1:] + w[:-1]) * np.diff(t))[steps]))
-    return flown, lift
 
 
 def planned_gain(scenario: Scenario, thermal_id: str) -> float:
@@ -59,19 +34,19 @@ def planned_gain(scenario: Scenario, thermal_id: str) -> float:
 class PlanEnergyModel:
     """Predicted height loss as a function of the arc length s flown along the planned route."""
 
-    def __init__(self, scenario: Scenario, epp_glider: dict):
+    def __init__(self, scenario: Scenario, route: GliderRoute):
         self.glide_ratio = scenario.planner.glide_ratio
         thermals = {t.id for t in scenario.thermals}
         self.gain_at: list[float] = []          # arc length of each planned thermal (sorted)
         self.gains: list[float] = []            # cumulative gain credited from that arc length on
         s, total = 0.0, 0.0
-        for leg in epp_glider["legs"]:
-            s += leg["arc_length_m"]
-            if leg["to"] in thermals:
-                total += planned_gain(scenario, leg["to"])
+        for leg in route.legs:
+            s += leg.arc_length_m
+            if leg.end_id in thermals:
+                total += planned_gain(scenario, leg.end_id)
                 self.gain_at.append(s)
                 self.gains.append(total)
-        self.arc_length_m = epp_glider["arc_length_m"]
+        self.arc_length_m = route.arc_length_m
 
     def gained_by(self, s: float) -> float:
         k = bisect.bisect_right(self.gain_at, s + 1e-6)
@@ -86,17 +61,17 @@ class PlanEnergyModel:
 
 
 class TurnAwareModel:
-    """Our energy model: sink at the planned cruise speed and at the bank that the PH curve's curvature needs,
-    integrated along the curve, from the measured polar (``aircraft/<name>/polar.toml``).
+    """Sink at the planned cruise speed and at the bank that the PH curve's curvature needs, integrated along
+    the curve, from the measured polar (``aircraft/<name>/polar.toml``).
 
     sink(V, phi) = straight sink measured at V (interpolated in the polar's straight table)
-                   x the parabolic polar's turn factor 1 + c kappa^2 (``planner.aircraft_data.turn_sink_coefficient``,
-                     the same that the planner's turn-aware EPP cost uses)
+                   x the parabolic polar's turn factor 1 + c kappa^2 (``turn_sink_coefficient``, the same that
+                     the planner's turn-aware EPP cost uses)
                    x the turn table's correction at phi,
-    where the correction is the ratio of measured to so-predicted
-    sink at each bank of the turn table, interpolated in bank (1.00 for our model, up to 1.16 for sgs126 at 45 deg,
-    which holds opposite aileron and some slip). A test holds the model to both tables. The bank of
-    a coordinated turn on curvature kappa is atan(V^2 kappa / g).
+    where the correction is the ratio of measured to so-predicted sink at each bank of the turn table,
+    interpolated in bank (1.00 for our model, up to 1.16 for sgs126 at 45 deg, which holds opposite aileron and
+    some slip). A test holds the model to both tables. The bank of a coordinated turn on curvature kappa is
+    atan(V^2 kappa / g).
     """
 
     def __init__(self, polar: dict, cruise_speed_mps: float, samples_per_leg: int = 400):
@@ -124,19 +99,26 @@ class TurnAwareModel:
     def bank_for(self, curvature):
         return np.arctan(self.speed ** 2 * np.abs(curvature) / G)
 
-    def leg_profile(self, control_points) -> tuple[np.ndarray, np.ndarray]:
+    def leg_profile(self, curve: PHQuintic) -> tuple[np.ndarray, np.ndarray]:
         """(s, cumulative height loss) along one PH leg, by the trapezoidal rule on its own parameter."""
-        curve = PHQuintic.from_control_points(control_points)
         t = np.linspace(0.0, 1.0, self.samples + 1)
         s = curve.arc_length_at(t)
         loss_per_metre = self.sink(self.bank_for(curve.curvature(t))) / self.speed
         loss = np.concatenate([[0.0], np.cumsum(0.5 * (loss_per_metre[1:] + loss_per_metre[:-1]) * np.diff(s))])
         return s, loss
 
-    def leg_loss(self, control_points) -> float:
-        return float(self.leg_profile(control_points)[1][-1])
+    def leg_loss(self, curve: PHQuintic) -> float:
+        return float(self.leg_profile(curve)[1][-1])
+
+    def route_profile(self, route: GliderRoute) -> tuple[np.ndarray, np.ndarray]:
+        """(s, cumulative cruise loss) along a whole route."""
+        s_parts, loss_parts, s0, loss0 = [], [], 0.0, 0.0
+        for leg in route.legs:
+            s, loss = self.leg_profile(leg.curve)
+            s_parts.append(s0 + s)
+            loss_parts.append(loss0 + loss)
+            s0, loss0 = s0 + leg.arc_length_m, loss0 + loss[-1]
+        return np.concatenate(s_parts), np.concatenate(loss_parts)
 
     def straight_loss_per_metre(self) -> float:
         return float(self.sink(0.0)) / self.speed
-
-

@@ -20,12 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.scenario import ScenarioError, Table, load_scenario
+from planner.scenario import THERMAL_DEFAULTS, ScenarioError, Table, load_scenario
+from soar.summary import percent_error
 
 SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft"}
 VARY_KEYS = {"thermal_strength_scale", "thermal_jitter_m", "interest_point_jitter_m", "wind_speed_mps",
              "wind_from_deg", "start_height_offset_m"}
-DEFAULT_STRENGTH = {"allen": ("w_star_mps", 2.0), "gaussian": ("peak_mps", 3.0)}
 
 
 @dataclass(frozen=True)
@@ -105,7 +105,7 @@ def derive(base: dict, values: dict, rng: np.random.Generator, aircraft: str | N
         doc["scenario"]["aircraft"] = aircraft
     for t in doc.get("thermal", []):
         if "thermal_strength_scale" in values:
-            key, default = DEFAULT_STRENGTH[t.get("model", "allen")]
+            key, default, _, _ = THERMAL_DEFAULTS[t.get("model", "allen")]
             t[key] = t.get(key, default) * values["thermal_strength_scale"]
         t["at"] = _jitter(t["at"], values.get("thermal_jitter_m", 0.0), rng)
     for p in doc.get("interest_point", []):
@@ -167,9 +167,10 @@ def run_task(task: Task) -> list[dict]:
                      "predicted_loss_thesis_m": g["predicted_height_loss_m"],
                      "predicted_loss_turn_aware_m": g["predicted_height_loss_turn_aware_m"],
                      "flown_loss_m": g["flown_height_loss_m"],
-                     "cruise_error_thesis_pct": _pct(g["predicted_cruise_loss_thesis_m"], g["air_relative_cruise_loss_m"]),
-                     "cruise_error_turn_aware_pct": _pct(g["predicted_cruise_loss_turn_aware_m"],
-                                                         g["air_relative_cruise_loss_m"]),
+                     "cruise_error_thesis_pct": percent_error(g["predicted_cruise_loss_thesis_m"],
+                                                              g["air_relative_cruise_loss_m"]),
+                     "cruise_error_turn_aware_pct": percent_error(g["predicted_cruise_loss_turn_aware_m"],
+                                                                  g["air_relative_cruise_loss_m"]),
                      "arrival_height_m": g["final_height_m"],
                      "interest_points_reached": len(g["interest_points_reached"]),
                      "interest_points_planned": len(g["interest_points_reached"]) + len(g["interest_points_missed"]),
@@ -178,28 +179,10 @@ def run_task(task: Task) -> list[dict]:
     return rows
 
 
-def _pct(predicted: float, flown: float) -> float:
-    return 100.0 * (predicted - flown) / flown if flown else math.nan
-
-
 def _fly(task: Task) -> dict:
-    from planner.plan import plan_scenario, require_flyable, write_plan
-    from sim.flight import fly_plan
-    from sim.record import open_recorders
-    from sim.summary import mission_summary, write_summary
-    from sim.thermals import ThermalField
+    from soar.mission import run_mission
 
-    scenario = load_scenario(task.scenario_path)
-    air = ThermalField.from_scenario(task.scenario_path)
-    document = plan_scenario(scenario)
-    require_flyable(document)
-    folder = Path(task.folder)
-    write_plan(document, folder / "plan.json")
-    recorders = open_recorders(folder, scenario, document, 0, task.scenario_path, air, task.record)
-    flights = fly_plan(scenario, document, air, recorders=tuple(recorders))
-    summary = mission_summary(scenario, document, flights, 0)
-    write_summary(summary, folder / "summary.json")
-    return summary
+    return run_mission(task.scenario_path, task.folder, 0, record=task.record).summary
 
 
 # --- results ---------------------------------------------------------------------------------------------
@@ -315,7 +298,7 @@ def run_batch(sweep_path: str | Path, out: str | Path, workers: int = 1, schedul
     finally:
         executor.close()
         report.close()
-    from sim.batch_report import write_batch_report
+    from soar.batch_report import write_batch_report
 
     write_batch_report(rows, out, sweep["name"])
     return path

@@ -4,8 +4,8 @@ bank and climb rate, height against planned arc length, and the event log.
 
 Rows are buffered and sent with ``send_columns`` (per-call ``log`` would cost more than the flight): once at
 the end when only saving (each ``send_columns`` call costs milliseconds, and flushing every 10 s of flight
-doubled the run time), every LIVE_FLUSH_S simulated seconds when streaming to a viewer. One RecordingStream per mission, its id derived from scenario, seed and glider set, no
-wall-clock timeline: the same run gives the same recording.
+doubled the run time), every LIVE_FLUSH_S simulated seconds when streaming to a viewer. One RecordingStream per
+mission, its id derived from scenario, seed and glider set, no wall-clock timeline: the same run gives the same recording.
 """
 from __future__ import annotations
 
@@ -16,9 +16,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from sim.energy import HeldProgress, PlanEnergyModel, start_height_m
-from sim.flight import RECORD_FIELDS
-from sim.record.mcap_log import planned_route_3d
+from planner.plans import Plan
+from sim.records import RECORD_FIELDS, FlightRecord
+from soar.record.common import PlannedHeight, event_text, planned_route_3d, thermal_cylinder
 
 LIVE_FLUSH_S = 5.0
 VIEWER_PORT = 9876
@@ -41,8 +41,8 @@ def blueprint() -> rrb.Blueprint:
 
 
 class RerunRecorder:
-    def __init__(self, path: str | Path, scenario, document: dict, seed: int, air, live: tuple = ()):
-        gliders = [g["id"] for g in document["epp"]["gliders"]]
+    def __init__(self, path: str | Path, scenario, plan: Plan, seed: int, air, live: tuple = ()):
+        gliders = [g.id for g in plan.routes.gliders]
         self.rec = rr.RecordingStream("coopsoar", recording_id=recording_id(scenario.name, seed, gliders))
         self.rec.set_log_time_enabled(False)
         self.path = Path(path)
@@ -55,17 +55,15 @@ class RerunRecorder:
         elif live[:1] == ("connect",):
             sinks.append(rr.GrpcSink(live[1]))
         self.rec.set_sinks(*sinks, default_blueprint=blueprint())   # the file always, a viewer when asked
-        self.energy = {g["id"]: PlanEnergyModel(scenario, g) for g in document["epp"]["gliders"]}
-        self.start_height = {g.id: start_height_m(scenario, g) for g in scenario.gliders}
+        self.planned = PlannedHeight(scenario, plan)
         self.rows: dict[str, list] = {g: [] for g in gliders}      # every row; the tracks are drawn from them
         self.sent: dict[str, int] = {g: 0 for g in gliders}        # rows already sent as columns
         self.events: list[tuple[float, str]] = []
-        self.progress = HeldProgress()
         self.flushed_at = 0.0
         self._closed = False
-        self._static(scenario, document, air)
+        self._static(scenario, plan, air)
 
-    def _static(self, scenario, document, air) -> None:
+    def _static(self, scenario, plan: Plan, air) -> None:
         rec = self.rec
         rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         places = np.array([w.at for w in scenario.waypoints] + [g.start for g in scenario.gliders]
@@ -74,31 +72,28 @@ class RerunRecorder:
         rec.log("/world/terrain", rr.Boxes3D(centers=[[centre[0], centre[1], -0.5]], half_sizes=[[*half, 0.5]],
                                              colors=[[120, 150, 100]], fill_mode="solid"), static=True)
         for t in air.thermals:
-            top = min(t.top_m, 2000.0)
-            rec.log(f"/world/thermals/{t.id}", rr.Cylinders3D(lengths=[top], radii=[60.0],
+            top, radius = thermal_cylinder(t)
+            rec.log(f"/world/thermals/{t.id}", rr.Cylinders3D(lengths=[top], radii=[radius],
                                                               centers=[[t.at[0], t.at[1], top / 2]],
                                                               colors=[[255, 140, 0, 60]]), static=True)
         rec.log("/world/interest_points", rr.Points3D([[p.at[0], p.at[1], 5.0] for p in scenario.interest_points],
                                                       radii=8.0, colors=[[40, 200, 40]],
                                                       labels=[p.id for p in scenario.interest_points]), static=True)
-        for g in document["epp"]["gliders"]:
-            route = planned_route_3d(g, self.energy[g["id"]], self.start_height[g["id"]])
-            rec.log(f"/world/routes/{g['id']}", rr.LineStrips3D([route[:, :3]], colors=[[30, 100, 230]]), static=True)
-            rec.log(f"/height_vs_arc/planned/{g['id']}", rr.LineStrips2D([route[:, [3, 2]]],
+        for g in plan.routes.gliders:
+            route = planned_route_3d(g, self.planned.models[g.id], self.planned.start[g.id])
+            rec.log(f"/world/routes/{g.id}", rr.LineStrips3D([route[:, :3]], colors=[[30, 100, 230]]), static=True)
+            rec.log(f"/height_vs_arc/planned/{g.id}", rr.LineStrips2D([route[:, [3, 2]]],
                                                                           colors=[[30, 100, 230]]), static=True)
 
-    def record(self, glider: str, row: tuple) -> None:
-        s = self.progress.update(glider, row[COLUMN["s_m"]])
-        planned = self.start_height[glider] - self.energy[glider].predicted_loss_at(s)
-        self.rows[glider].append((*row, s, planned))
-        if row[0] - self.flushed_at >= self.flush_every:
-            self.flushed_at = row[0]
+    def record(self, glider: str, record: FlightRecord) -> None:
+        s, predicted = self.planned.at(glider, record.s_m)
+        self.rows[glider].append((*record, s, self.planned.start[glider] - predicted))
+        if record.t - self.flushed_at >= self.flush_every:
+            self.flushed_at = record.t
             self.flush()
 
     def event(self, glider: str, event: dict) -> None:
-        text = ", ".join(f"{k}={v:.2f}" if isinstance(v, float) else f"{k}={v}"
-                         for k, v in event.items() if k not in ("t", "type"))
-        self.events.append((event["t"], f"{glider} {event['type']}: {text}"))
+        self.events.append((event["t"], f"{glider} {event['type']}: {event_text(event)}"))
 
     def flush(self) -> None:
         """Send the rows not sent yet as columns."""

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from sim.records import INTEGER_FIELDS, RECORD_FIELDS
+
 NUMBER, STRING, INTEGER = {"type": "number"}, {"type": "string"}, {"type": "integer"}
 TIME = {"type": "object", "properties": {"sec": INTEGER, "nsec": INTEGER}}
 VECTOR3 = {"type": "object", "properties": {"x": NUMBER, "y": NUMBER, "z": NUMBER}}
@@ -27,11 +29,9 @@ SCHEMAS = {
         "timestamp": TIME, "level": INTEGER, "message": STRING, "name": STRING, "file": STRING, "line": INTEGER}),
     "foxglove.SceneUpdate": _obj("foxglove.SceneUpdate", {
         "deletions": {"type": "array"}, "entities": {"type": "array", "items": {"type": "object"}}}),
-    "coopsoar.GliderState": _obj("coopsoar.GliderState", {
-        name: (INTEGER if name in ("mode_code", "leg") else STRING if name == "mode" else NUMBER)
-        for name in ("t", "x", "y", "height_m", "lat_deg", "lon_deg", "airspeed_mps", "climb_mps", "bank_rad",
-                     "pitch_rad", "heading_rad", "sideslip_rad", "updraft_mps", "mode", "mode_code", "s_m",
-                     "cross_track_m", "leg")}),
+    "coopsoar.GliderState": _obj("coopsoar.GliderState", {       # a sim.records.FlightRecord, mode named
+        **{name: INTEGER if name in INTEGER_FIELDS else NUMBER for name in RECORD_FIELDS},
+        "mode": STRING, "mode_code": INTEGER}),
     "coopsoar.Energy": _obj("coopsoar.Energy", {
         "t": NUMBER, "s_m": NUMBER, "predicted_height_loss_m": NUMBER, "flown_height_loss_m": NUMBER,
         "error_m": NUMBER}),

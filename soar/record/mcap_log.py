@@ -5,23 +5,22 @@ arc length s at the progress point, the plan's predicted height loss there, the 
 difference), ``pose`` (foxglove.PoseInFrame), ``tf`` (foxglove.FrameTransform world -> <id>), ``fix``
 (foxglove.LocationFix) and ``events`` (foxglove.Log); ``/plan`` (foxglove.SceneUpdate: routes, thermals,
 interest points). Metadata: scenario, seed, versions, aircraft; attachments: the scenario file and plan.json.
-Chunks are small (CHUNK_BYTES) so that a run killed mid-write loses little: see ``sim.record.check``.
+Chunks are small (CHUNK_BYTES) so that a run killed mid-write loses little: see ``soar.record.check``.
 """
 from __future__ import annotations
 
-import json
 import math
 from importlib.metadata import version
 from pathlib import Path
 
-import numpy as np
 import orjson
 from mcap.writer import CompressionType, Writer
 
-from planner.ph import bernstein
-from sim.energy import HeldProgress, PlanEnergyModel, start_height_m
-from sim.flight import MODES, RECORD_FIELDS
-from sim.record.schemas import SCHEMAS, schema_bytes
+from planner.plans import Plan, plan_json
+from sim.modes import Mode
+from sim.records import FlightRecord
+from soar.record.common import PlannedHeight, event_text, planned_route_3d, thermal_cylinder
+from soar.record.schemas import SCHEMAS, schema_bytes
 
 CHUNK_BYTES = 256 * 1024
 LOG_LEVEL = {"landed_out": 4, "diverged": 5, "timeout": 4, "interest_point_missed": 3}
@@ -49,7 +48,7 @@ def attitude_quaternion(heading_rad: float, pitch_rad: float, bank_rad: float) -
 
 
 class McapRecorder:
-    def __init__(self, path: str | Path, scenario, document: dict, seed: int, scenario_file: str | Path, air):
+    def __init__(self, path: str | Path, scenario, plan: Plan, seed: int, scenario_file: str | Path, air):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")
@@ -57,12 +56,10 @@ class McapRecorder:
         self.writer.start(profile="", library=f"coopsoar {version('coopsoar')}")
         self.schemas = {name: self.writer.register_schema(name, "jsonschema", schema_bytes(name)) for name in SCHEMAS}
         self.channels: dict[str, int] = {}
-        self.energy = {g["id"]: PlanEnergyModel(scenario, g) for g in document["epp"]["gliders"]}
-        self.progress = HeldProgress()
-        self.start_height = {g.id: start_height_m(scenario, g) for g in scenario.gliders}
+        self.planned = PlannedHeight(scenario, plan)
         self._closed = False
-        self._metadata(scenario, seed, scenario_file, document)
-        self._scene(scenario, document, air)
+        self._metadata(scenario, seed, scenario_file, plan)
+        self._scene(scenario, plan, air)
 
     # --- setup ---------------------------------------------------------------------------------------
     def _channel(self, topic: str, schema: str) -> int:
@@ -74,32 +71,32 @@ class McapRecorder:
         self.writer.add_message(self._channel(topic, schema), log_time=ns(t), publish_time=ns(t),
                                 data=orjson.dumps(message, option=orjson.OPT_SERIALIZE_NUMPY))   # 8x json's speed
 
-    def _metadata(self, scenario, seed, scenario_file, document) -> None:
+    def _metadata(self, scenario, seed, scenario_file, plan: Plan) -> None:
         self.writer.add_metadata("run", {
             "scenario": scenario.name, "seed": str(seed), "aircraft": scenario.aircraft,
             "coopsoar": version("coopsoar"), "jsbsim": version("jsbsim"), "mcap": version("mcap"),
             "gliders": ",".join(g.id for g in scenario.gliders)})
         for name, data, media in ((Path(scenario_file).name, Path(scenario_file).read_bytes(), "application/toml"),
-                                  ("plan.json", json.dumps(document, indent=1).encode(), "application/json")):
+                                  ("plan.json", plan_json(plan).encode(), "application/json")):
             self.writer.add_attachment(create_time=0, log_time=0, name=name, media_type=media, data=data)
 
-    def _scene(self, scenario, document, air) -> None:
+    def _scene(self, scenario, plan: Plan, air) -> None:
         """Routes (line strips at the planned heights), thermal cylinders and interest-point cubes."""
         entities = []
-        for g in document["epp"]["gliders"]:
-            points = _route_points(g, self.energy[g["id"]], self.start_height[g["id"]])
-            entities.append({"timestamp": stamp(0), "frame_id": "world", "id": f"route/{g['id']}",
+        for g in plan.routes.gliders:
+            points = _route_points(g, self.planned)
+            entities.append({"timestamp": stamp(0), "frame_id": "world", "id": f"route/{g.id}",
                              "lifetime": stamp(0), "frame_locked": False, "metadata": [],
                              "lines": [{"type": 0, "pose": _identity(), "thickness": 2.0, "scale_invariant": True,
                                         "points": points, "color": {"r": 0.1, "g": 0.4, "b": 0.9, "a": 1.0},
                                         "colors": [], "indices": []}]})
         for t in air.thermals:
-            top = min(t.top_m, 2000.0)
+            top, radius = thermal_cylinder(t)
             entities.append({"timestamp": stamp(0), "frame_id": "world", "id": f"thermal/{t.id}",
                              "lifetime": stamp(0), "frame_locked": False, "metadata": [],
                              "cylinders": [{"pose": {"position": {"x": t.at[0], "y": t.at[1], "z": top / 2},
                                                      "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}},
-                                            "size": {"x": 120.0, "y": 120.0, "z": top}, "bottom_scale": 1.0,
+                                            "size": {"x": 2 * radius, "y": 2 * radius, "z": top}, "bottom_scale": 1.0,
                                             "top_scale": 1.0, "color": {"r": 1.0, "g": 0.5, "b": 0.0, "a": 0.25}}]})
         for p in scenario.interest_points:
             entities.append({"timestamp": stamp(0), "frame_id": "world", "id": f"interest_point/{p.id}",
@@ -111,17 +108,15 @@ class McapRecorder:
         self._write("/plan", "foxglove.SceneUpdate", 0.0, {"deletions": [], "entities": entities})
 
     # --- per step ------------------------------------------------------------------------------------
-    def record(self, glider: str, row: tuple) -> None:
-        state = dict(zip(RECORD_FIELDS, row))
+    def record(self, glider: str, record: FlightRecord) -> None:
+        state = record._asdict()
         t = state["t"]
-        state["mode_code"] = int(state["mode"])
-        state["mode"] = MODES[int(state["mode"])]
-        state["leg"] = int(state["leg"])
-        s = self.progress.update(glider, state["s_m"])
+        state["mode_code"] = record.mode
+        state["mode"] = Mode(record.mode).name.lower()
+        s, predicted = self.planned.at(glider, record.s_m)
         base = f"/glider/{glider}/"
         self._write(base + "state", "coopsoar.GliderState", t, state)
-        predicted = self.energy[glider].predicted_loss_at(s)
-        flown = self.start_height[glider] - state["height_m"]
+        flown = self.planned.start[glider] - state["height_m"]
         self._write(base + "energy", "coopsoar.Energy", t, {"t": t, "s_m": s, "predicted_height_loss_m": predicted,
                                                            "flown_height_loss_m": flown, "error_m": flown - predicted})
         position = {"x": state["x"], "y": state["y"], "z": state["height_m"]}
@@ -136,7 +131,7 @@ class McapRecorder:
             "altitude": state["height_m"], "position_covariance": [0.0] * 9, "position_covariance_type": 0})
 
     def event(self, glider: str, event: dict) -> None:
-        text = ", ".join(f"{k}={_short(v)}" for k, v in event.items() if k not in ("t", "type"))
+        text = event_text(event)
         self._write(f"/glider/{glider}/events", "foxglove.Log", event["t"], {
             "timestamp": stamp(event["t"]), "level": LOG_LEVEL.get(event["type"], 2), "name": glider,
             "message": f"{event['type']}: {text}", "file": "", "line": 0})
@@ -150,26 +145,10 @@ class McapRecorder:
                 self._file.close()
 
 
-def planned_route_3d(epp_glider: dict, model: PlanEnergyModel, start_height: float, per_leg: int = 25):
-    """The planned route sampled along its legs as (x, y, planned height, s), the height as the plan predicts."""
-    rows, s = [], 0.0
-    for leg in epp_glider["legs"]:
-        cp = np.array([complex(*p) for p in leg["control_points"]])
-        u = np.linspace(0.0, 1.0, per_leg)
-        for z, here in zip(bernstein.evaluate(cp, u), s + leg["arc_length_m"] * u):
-            rows.append((z.real, z.imag, start_height - model.predicted_loss_at(here), here))
-        s += leg["arc_length_m"]
-    return np.array(rows)
-
-
-def _route_points(epp_glider: dict, model: PlanEnergyModel, start_height: float) -> list[dict]:
-    route = planned_route_3d(epp_glider, model, start_height)
-    return [{"x": x, "y": y, "z": z} for x, y, z, _ in route.tolist()]
+def _route_points(route, planned: PlannedHeight) -> list[dict]:
+    points = planned_route_3d(route, planned.models[route.id], planned.start[route.id])
+    return [{"x": x, "y": y, "z": z} for x, y, z, _ in points.tolist()]
 
 
 def _identity() -> dict:
     return {"position": {"x": 0, "y": 0, "z": 0}, "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}}
-
-
-def _short(value) -> str:
-    return f"{value:.2f}" if isinstance(value, float) else str(value)

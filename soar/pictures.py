@@ -2,6 +2,7 @@
 thermals as diamonds, interest points as squares, one colour per glider."""
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -11,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from planner.ph import bernstein  # noqa: E402
+from planner.plans import GliderVisits, Plan  # noqa: E402
 from planner.scenario import Scenario  # noqa: E402
 
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -25,10 +27,18 @@ def save(fig, path: str | Path) -> Path:
     return path
 
 
-def _straight_route(scenario: Scenario, vsp_glider: dict) -> np.ndarray:
+def png_bytes(fig, dpi: int = 100) -> bytes:
+    """A figure as PNG bytes (for pages that embed their pictures), and free it."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return buffer.getvalue()
+
+
+def _straight_route(scenario: Scenario, visits: GliderVisits) -> np.ndarray:
     places = {w.id: w.at for w in scenario.waypoints}
-    glider = scenario.glider(vsp_glider["id"])
-    return np.array([glider.start] + [places[i] for i in vsp_glider["sequence"][:-1]] + [glider.goal])
+    glider = scenario.glider(visits.id)
+    return np.array([glider.start] + [places[i] for i in visits.waypoints] + [glider.goal])
 
 
 def _draw_markers(ax, scenario: Scenario) -> None:
@@ -40,30 +50,29 @@ def _draw_markers(ax, scenario: Scenario) -> None:
         ax.annotate(w.id, w.at, textcoords="offset points", xytext=(6, 6), fontsize=8)
 
 
-def draw_plan(scenario: Scenario, document: dict, path: str | Path, control_polygons: bool = False) -> Path:
-    """Draw a plan document (plan.json): PH routes when it has an EPP section, straight legs otherwise."""
+def draw_plan(scenario: Scenario, plan: Plan, path: str | Path, control_polygons: bool = False) -> Path:
+    """Draw a plan: PH routes when it has them, straight legs otherwise."""
     fig, ax = plt.subplots(figsize=(9, 7))
     _draw_markers(ax, scenario)
-    routes = {g["id"]: g for g in document.get("epp", {}).get("gliders", [])}
     t = np.linspace(0.0, 1.0, 200)
-    for k, vsp_glider in enumerate(document["vsp"]["gliders"]):
+    for k, visits in enumerate(plan.visits.gliders):
         colour = COLOURS[k % len(COLOURS)]
-        glider = scenario.glider(vsp_glider["id"])
+        glider = scenario.glider(visits.id)
         ax.scatter(*glider.start, marker="o", s=90, color=colour)
         ax.scatter(*glider.goal, marker="x", s=90, color=colour)
-        ax.plot(*_straight_route(scenario, vsp_glider).T, ls=":", lw=0.8, color=colour)
-        for leg in routes.get(glider.id, {}).get("legs", []):
-            cp = np.array(leg["control_points"])
+        ax.plot(*_straight_route(scenario, visits).T, ls=":", lw=0.8, color=colour)
+        for leg in plan.route(glider.id).legs if plan.routes is not None else ():
+            cp = leg.curve.control_points()
             curve = bernstein.evaluate(cp, t)
-            ax.plot(curve[:, 0], curve[:, 1], color=colour, lw=1.6 if leg["feasible"] else 3.0,
-                    ls="-" if leg["feasible"] else "--")
+            ax.plot(curve.real, curve.imag, color=colour, lw=1.6 if leg.feasible else 3.0,
+                    ls="-" if leg.feasible else "--")
             if control_polygons:
-                ax.plot(cp[:, 0], cp[:, 1], "o--", ms=3, lw=0.6, color=colour, alpha=0.6)
+                ax.plot(cp.real, cp.imag, "o--", ms=3, lw=0.6, color=colour, alpha=0.6)
         ax.plot([], [], color=colour, label=f"{glider.id}")
     ax.set_aspect("equal")
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("y north [m]")
-    ax.set_title(f"{document['scenario']}: {'PH routes' if routes else 'visitation sequences'}")
+    ax.set_title(f"{plan.scenario}: {'PH routes' if plan.routes is not None else 'visitation sequences'}")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     return save(fig, path)
@@ -99,4 +108,25 @@ def draw_field(scenario: Scenario, field, height_m: float, path: str | Path) -> 
     b.set_title("radial profiles")
     b.legend(fontsize=8)
     b.grid(alpha=0.3)
+    return save(fig, path)
+
+
+def draw_polar(document: dict, path: str | Path) -> Path:
+    straight = document["straight"]
+    v = [p["speed_mps"] for p in straight]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5))
+    a.plot(v, [-p["sink_mps"] for p in straight], "o-", label="straight")
+    for t in document["turn"]:
+        a.plot(t["speed_mps"], -t["sink_mps"], "s", label=f"{t['bank_deg']:.0f} deg bank (R {t['radius_m']:.0f} m)")
+    a.axvline(document["best_glide_speed_mps"], ls=":", color="grey")
+    a.set_xlabel("true airspeed [m/s]")
+    a.set_ylabel("climb rate [m/s] (negative: sink)")
+    a.legend(fontsize=8)
+    a.grid(alpha=0.3)
+    b.plot(v, [p["glide_ratio"] for p in straight], "o-")
+    b.set_xlabel("true airspeed [m/s]")
+    b.set_ylabel("glide ratio L/D")
+    b.set_title(f"best L/D {document['best_glide_ratio']:.1f} at {document['best_glide_speed_mps']:.1f} m/s")
+    b.grid(alpha=0.3)
+    fig.suptitle(f"{document['aircraft']} glide polar (JSBSim, {document['measured']['height_m']:.0f} m)")
     return save(fig, path)

@@ -1,0 +1,123 @@
+"""The planning pipeline: a scenario in, a typed :class:`~planner.plans.Plan` out (VSP, then EPP), and what
+people read of it (the printed summary, the reasons a plan cannot be flown).
+
+Planning runs with the linear-algebra libraries pinned to one thread: SLSQP's matrices are tiny, threads only
+contend (EPP took 2.0 s with two BLAS threads and 0.23 s with one), and a multi-threaded BLAS may sum in a
+different order, so the plan would depend on the machine's thread settings (a Dask worker pins BLAS to one
+thread, a process pool does not). With the pin, the same scenario gives the same plan.json bytes everywhere.
+"""
+from __future__ import annotations
+
+import math
+
+from threadpoolctl import threadpool_limits
+
+from planner.plans import GliderVisits, Plan, Visits
+from planner.routes import GliderRoute, RoutePlan
+from planner.scenario import Scenario
+from planner.vsp.problem import VisitPlan, VspProblem
+
+
+class InfeasibleScenario(Exception):
+    """No joint plan exists, or its routes break a constraint; the message says why (a result, not a crash)."""
+
+
+def plan(scenario: Scenario, solver: str = "auto", vsp_only: bool = False) -> Plan:
+    """Plan a scenario: VSP, then EPP unless ``vsp_only``. Raises InfeasibleScenario when no joint visitation
+    plan exists; routes that break a constraint are kept in the plan, flagged (see :func:`route_problems`)."""
+    from planner.epp import plan_routes
+    from planner.vsp import plan_visits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        visit_plan = plan_visits(scenario, solver)
+        if not visit_plan.feasible:
+            raise InfeasibleScenario(explain_infeasible(scenario))
+        routes = None if vsp_only else plan_routes(scenario, visit_plan)
+    if routes is not None:
+        routes = RoutePlan(tuple(_with_energy_check(scenario, r) for r in routes.gliders), routes.kappa_max,
+                           routes.time_s, routes.energy_model)
+    return Plan(scenario.name, solver, visits_of(scenario, visit_plan), routes)
+
+
+def visits_of(scenario: Scenario, visit_plan: VisitPlan) -> Visits:
+    """The solver's index-based answer in the plan's terms (waypoint ids)."""
+    waypoints, n_ip = scenario.waypoints, len(scenario.interest_points)
+    gliders = []
+    for glider, seq, cost in zip(scenario.gliders, visit_plan.sequences, visit_plan.costs):
+        gain = math.fsum(waypoints[j].energy_m for j in seq if j >= n_ip)
+        gliders.append(GliderVisits(glider.id, tuple(waypoints[j].id for j in seq) + ("goal",), cost,
+                                    glider.energy_m, gain))
+    return Visits(tuple(gliders), tuple(waypoints[j].id for j in visit_plan.unvisited), visit_plan.total_cost,
+                  dict(visit_plan.stats))
+
+
+def _with_energy_check(scenario: Scenario, route: GliderRoute) -> GliderRoute:
+    """The route with the VSP energy rule applied to its PH arc lengths: does the glider reach every point
+    within the energy there? (and the range left at the goal)."""
+    from dataclasses import replace
+
+    thermals = {t.id: t.energy_m for t in scenario.thermals}
+    budget, travelled, ok = scenario.glider(route.id).energy_m, 0.0, True
+    for leg in route.legs:
+        travelled += leg.arc_length_m
+        ok &= travelled <= budget
+        budget += thermals.get(leg.end_id, 0.0)
+    return replace(route, energy_feasible=ok, margin_m=budget - travelled)
+
+
+def explain_infeasible(scenario: Scenario) -> str:
+    """Say which gliders make the scenario infeasible and why."""
+    from planner.vsp.dp import GliderTable  # local: only needed on the failure path
+
+    problem = VspProblem.from_scenario(scenario)
+    hopeless = [g.id for i, g in enumerate(scenario.gliders)
+                if not (GliderTable(problem, i).length < float("inf")).any()]
+    if hopeless:
+        return (f"no feasible plan: glider(s) {', '.join(hopeless)} cannot reach the goal "
+                "whatever thermals they are given")
+    needy = [g.id for i, g in enumerate(scenario.gliders) if problem.start_goal[i] > problem.energy[i]]
+    return (f"no feasible plan: glider(s) {', '.join(needy)} each need a thermal to reach the goal, "
+            "and they cannot all have one (a thermal serves one glider)")
+
+
+def route_problems(plan: Plan) -> list[str]:
+    """One line per leg of the routes that violates a constraint (empty when every route is good)."""
+    lines = []
+    for route in plan.routes.gliders if plan.routes is not None else ():
+        for leg in route.legs:
+            for v in leg.violations:
+                lines.append(f"glider {route.id} leg {leg.start_id} -> {leg.end_id}: {v.constraint} "
+                             f"{float(v.value):.6g} exceeds {v.limit:.6g}")
+        if not route.energy_feasible:
+            lines.append(f"glider {route.id}: PH route of {route.arc_length_m:.1f} m is beyond its energy "
+                         f"(short by {-route.margin_m:.1f} m of range)")
+    return lines
+
+
+def require_flyable(plan: Plan) -> None:
+    """Raise InfeasibleScenario unless the plan has routes and every one meets its constraints."""
+    if plan.routes is None:
+        raise InfeasibleScenario("the plan has no paths (planned with --vsp-only?)")
+    problems = route_problems(plan)
+    if problems:
+        raise InfeasibleScenario("the plan's routes break constraints: " + "; ".join(problems))
+
+
+def summary_lines(plan: Plan) -> list[str]:
+    """A readable summary of a plan, one line per glider."""
+    visits = plan.visits
+    lines = [f"scenario {plan.scenario}  solver {plan.solver}  time {visits.stats.get('time_s', 0.0):.3f} s"]
+    for g in visits.gliders:
+        lines.append(f"  {g.id:>8}: start -> {' -> '.join(g.sequence)}   "
+                     f"{g.cost_m:9.1f} m of {g.energy_m + g.thermal_energy_m:9.1f} m (margin {g.margin_m:.1f} m)")
+    lines.append(f"  unvisited: {', '.join(visits.unvisited) or 'none'}   total {visits.total_cost_m:.1f} m")
+    if plan.routes is not None:
+        routes = plan.routes
+        lines.append(f"paths (PH quintics, kappa_max {routes.kappa_max:.4f} 1/m)  time {routes.time_s:.3f} s"
+                     f"  iterations {routes.iterations}")
+        for g in routes.gliders:
+            extra = 100.0 * (g.arc_length_m / g.straight_line_m - 1.0) if g.straight_line_m else 0.0
+            state = "ok" if g.feasible and g.energy_feasible else "INFEASIBLE"
+            lines.append(f"  {g.id:>8}: planned {g.arc_length_m:9.1f} m  straight-line {g.straight_line_m:9.1f} m"
+                         f"  (+{extra:.2f} %)  margin {g.margin_m:.1f} m  {state}")
+    return lines

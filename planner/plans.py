@@ -1,0 +1,246 @@
+"""The typed plan — what the planner hands to the simulator and the application — and ``plan.json``, its
+serialisation (``FORMAT_VERSION``), read back into the same types.
+
+A :class:`Plan` holds the visits (VSP: which glider visits which waypoints, in what order, at what cost) and,
+unless planned with ``--vsp-only``, the routes (EPP: one PH chain per glider). Each leg stores its control points
+(for people and plots) and its preimage coefficients (p0, w0, w1, w2), from which the curve is read back exactly.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from planner.ph.quintic import PHQuintic
+from planner.routes import GliderRoute, Leg, RoutePlan, Violation
+from planner.scenario import Scenario, ScenarioError
+
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class GliderVisits:
+    """One glider's visitation sequence: waypoint ids after the start, ending with ``goal``; cost and energies
+    in metres of range (``margin_m``: range left at the goal)."""
+
+    id: str
+    sequence: tuple[str, ...]
+    cost_m: float
+    energy_m: float
+    thermal_energy_m: float
+
+    @property
+    def margin_m(self) -> float:
+        return self.energy_m + self.thermal_energy_m - self.cost_m
+
+    @property
+    def waypoints(self) -> tuple[str, ...]:
+        return self.sequence[:-1]
+
+
+@dataclass(frozen=True)
+class Visits:
+    gliders: tuple[GliderVisits, ...]
+    unvisited: tuple[str, ...]
+    total_cost_m: float
+    stats: dict = field(default_factory=dict)
+
+    def glider(self, glider_id: str) -> GliderVisits:
+        return next(g for g in self.gliders if g.id == glider_id)
+
+
+@dataclass(frozen=True)
+class Plan:
+    scenario: str
+    solver: str
+    visits: Visits
+    routes: RoutePlan | None = None
+
+    def route(self, glider_id: str) -> GliderRoute:
+        return self.routes.glider(glider_id)
+
+
+# --- writing -------------------------------------------------------------------------------------------
+def finite_or_null(value):
+    """Strict JSON has no infinity: an unbounded value (a cusp's curvature, say) is written as null."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_null(v) for v in value]
+    return value
+
+
+def _xy(z: complex) -> list[float]:
+    return [z.real, z.imag]
+
+
+def _leg_entry(leg: Leg) -> dict:
+    curve = leg.curve
+    return {
+        "from": leg.start_id, "to": leg.end_id,
+        "control_points": [_xy(p) for p in curve.control_points()],
+        "preimage": {"p0": _xy(curve.p0), "w": [_xy(curve.w0), _xy(curve.w1), _xy(curve.w2)]},
+        "arc_length_m": leg.arc_length_m,
+        "max_curvature": leg.max_curvature,
+        "straight_line_m": leg.straight_line_m,
+        "feasible": leg.feasible,
+        "violations": [{"constraint": v.constraint, "value": v.value, "limit": v.limit} for v in leg.violations],
+    }
+
+
+def _route_entry(route: GliderRoute) -> dict:
+    return {"id": route.id, "arc_length_m": route.arc_length_m, "straight_line_m": route.straight_line_m,
+            "feasible": route.feasible, "energy_feasible": route.energy_feasible, "margin_m": route.margin_m,
+            "iterations": route.iterations, "message": route.message,
+            "legs": [_leg_entry(leg) for leg in route.legs]}
+
+
+def plan_to_dict(plan: Plan) -> dict:
+    """The plan.json document of a plan."""
+    visits = plan.visits
+    document = {"format_version": FORMAT_VERSION, "scenario": plan.scenario, "solver": plan.solver, "vsp": {
+        "gliders": [{"id": g.id, "sequence": list(g.sequence), "cost_m": g.cost_m, "energy_m": g.energy_m,
+                     "thermal_energy_m": g.thermal_energy_m, "margin_m": g.margin_m} for g in visits.gliders],
+        "unvisited": list(visits.unvisited), "total_cost_m": visits.total_cost_m, "stats": dict(visits.stats)}}
+    if plan.routes is not None:
+        routes = plan.routes
+        document["epp"] = {"gliders": [_route_entry(g) for g in routes.gliders], "kappa_max": routes.kappa_max,
+                           "feasible": routes.feasible, "energy_model": routes.energy_model,
+                           "stats": {"time_s": routes.time_s, "iterations": routes.iterations}}
+    return document
+
+
+def plan_json(plan: Plan) -> str:
+    return json.dumps(finite_or_null(plan_to_dict(plan)), indent=2, allow_nan=False) + "\n"
+
+
+def write_plan(plan: Plan, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(plan_json(plan), encoding="utf-8")
+    return path
+
+
+# --- reading -------------------------------------------------------------------------------------------
+class _Reader:
+    """Typed reads from the plan document, each failure a ScenarioError naming the file and the field."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, where: str, value, reason: str):
+        raise ScenarioError(self.path, where, value, reason)
+
+    def get(self, data, key: str, where: str, kind):
+        if not isinstance(data, dict) or key not in data:
+            self.fail(f"{where}.{key}" if where else key, None, "missing")
+        value = data[key]
+        if kind is float:
+            if value is None:
+                return math.inf
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                self.fail(f"{where}.{key}", value, "must be a number")
+            return float(value)
+        if not isinstance(value, kind):
+            self.fail(f"{where}.{key}", value, f"must be a {kind.__name__}")
+        return value
+
+    def point(self, value, where: str) -> complex:
+        if (not isinstance(value, list) or len(value) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                           for v in value)):
+            self.fail(where, value, "must be [x, y], finite")
+        return complex(value[0], value[1])
+
+
+def _read_leg(r: _Reader, data: dict, where: str) -> Leg:
+    preimage = data.get("preimage")
+    if preimage is not None:
+        w = r.get(preimage, "w", f"{where}.preimage", list)
+        if len(w) != 3:
+            r.fail(f"{where}.preimage.w", w, "must hold three complex coefficients")
+        curve = PHQuintic(r.point(r.get(preimage, "p0", f"{where}.preimage", list), f"{where}.preimage.p0"),
+                          *(r.point(c, f"{where}.preimage.w[{k}]") for k, c in enumerate(w)))
+    else:
+        points = r.get(data, "control_points", where, list)
+        if len(points) != 6:
+            r.fail(f"{where}.control_points", len(points), "must hold six points")
+        curve = PHQuintic.from_control_points([r.point(p, f"{where}.control_points[{k}]")
+                                               for k, p in enumerate(points)])
+    violations = tuple(Violation(r.get(v, "constraint", f"{where}.violations", str),
+                                 r.get(v, "value", f"{where}.violations", float),
+                                 r.get(v, "limit", f"{where}.violations", float))
+                       for v in r.get(data, "violations", where, list))
+    return Leg(r.get(data, "from", where, str), r.get(data, "to", where, str), curve,
+               r.get(data, "straight_line_m", where, float), r.get(data, "max_curvature", where, float), violations)
+
+
+def _read_route(r: _Reader, data: dict, where: str) -> GliderRoute:
+    legs = tuple(_read_leg(r, leg, f"{where}.legs[{k}]") for k, leg in enumerate(r.get(data, "legs", where, list)))
+    if not legs:
+        r.fail(f"{where}.legs", [], "a route needs at least one leg")
+    margin = data.get("margin_m")
+    return GliderRoute(r.get(data, "id", where, str), legs, int(data.get("iterations", 0)),
+                       str(data.get("message", "")), bool(data.get("energy_feasible", True)),
+                       math.nan if margin is None else float(margin))
+
+
+def _read_visits(r: _Reader, data: dict) -> Visits:
+    gliders = []
+    for k, g in enumerate(r.get(data, "gliders", "vsp", list)):
+        where = f"vsp.gliders[{k}]"
+        sequence = r.get(g, "sequence", where, list)
+        if not sequence or sequence[-1] != "goal" or not all(isinstance(s, str) for s in sequence):
+            r.fail(f"{where}.sequence", sequence, "must be waypoint ids ending with 'goal'")
+        gliders.append(GliderVisits(r.get(g, "id", where, str), tuple(sequence), r.get(g, "cost_m", where, float),
+                                    r.get(g, "energy_m", where, float), r.get(g, "thermal_energy_m", where, float)))
+    return Visits(tuple(gliders), tuple(r.get(data, "unvisited", "vsp", list)),
+                  r.get(data, "total_cost_m", "vsp", float), dict(data.get("stats", {})))
+
+
+def plan_from_dict(document: dict, path: str | Path = "<memory>") -> Plan:
+    """A plan.json document back into a :class:`Plan` (raises ScenarioError naming file, field and value)."""
+    r = _Reader(Path(path))
+    if not isinstance(document, dict):
+        r.fail("document", type(document).__name__, "must be a JSON object")
+    version = document.get("format_version")
+    if version != FORMAT_VERSION:
+        r.fail("format_version", version, f"this coopsoar reads plan format {FORMAT_VERSION}")
+    routes = None
+    if "epp" in document:
+        epp = document["epp"]
+        gliders = tuple(_read_route(r, g, f"epp.gliders[{k}]")
+                        for k, g in enumerate(r.get(epp, "gliders", "epp", list)))
+        stats = epp.get("stats", {})
+        routes = RoutePlan(gliders, r.get(epp, "kappa_max", "epp", float), float(stats.get("time_s", 0.0)),
+                           str(epp.get("energy_model", "thesis")))
+    return Plan(r.get(document, "scenario", "", str), r.get(document, "solver", "", str),
+                _read_visits(r, r.get(document, "vsp", "", dict)), routes)
+
+
+def read_plan(path: str | Path, scenario: Scenario | None = None) -> Plan:
+    """Read a plan.json; given the scenario, also check that it names only the scenario's gliders and
+    waypoints (raises ScenarioError)."""
+    path = Path(path)
+    try:
+        document = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ScenarioError(path, "file", str(path), f"not a readable plan ({exc})") from None
+    plan = plan_from_dict(document, path)
+    if scenario is not None:
+        check_plan_ids(plan, scenario, path)
+    return plan
+
+
+def check_plan_ids(plan: Plan, scenario: Scenario, path: str | Path) -> None:
+    known = {w.id for w in scenario.waypoints} | {"goal"}
+    gliders = {g.id for g in scenario.gliders}
+    for k, glider in enumerate(plan.visits.gliders):
+        if glider.id not in gliders:
+            raise ScenarioError(path, f"vsp.gliders[{k}].id", glider.id, "unknown glider id")
+        for step in glider.sequence:
+            if step not in known:
+                raise ScenarioError(path, f"vsp.gliders[{k}].sequence", step, "unknown waypoint id")

@@ -1,0 +1,172 @@
+"""Everything that touches JSBSim: loading a model (ours from the ``aircraft`` package, or one shipped with
+JSBSim), initial conditions, and reading and writing its properties — in SI. No other module reads or writes a
+JSBSim property; unit conversion happens here (via ``sim.units``), once.
+
+:class:`Airframe` is one JSBSim instance seen in SI: ``state()`` reads the flight state, ``set_controls`` and
+``set_air`` write the surface commands and the air motion. It keeps JSBSim property *nodes*, not names: a node
+read or write costs about 0.06 us where ``fdm[name]`` costs 0.38 us, which adds up in a 120 Hz loop.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+os.environ.setdefault("JSBSIM_DEBUG", "0")      # before the import: no banner
+import jsbsim  # noqa: E402
+
+from planner.aircraft import aircraft_folder  # noqa: E402
+from planner.flight_mechanics import G  # noqa: E402
+from sim.params import AircraftError  # noqa: E402
+from sim.units import FPS, FT, FT2, LBF, SLUG_FT3, m_to_ft, mps_to_fps  # noqa: E402
+
+DEFAULT_DT = 1.0 / 120.0
+
+
+def aircraft_dir(name: str) -> Path:
+    """The folder holding ``name/name.xml``: ours first, then JSBSim's shipped models."""
+    ours = aircraft_folder(name)
+    if (ours / f"{name}.xml").exists():
+        return ours.parent
+    shipped = Path(jsbsim.get_default_root_dir()) / "aircraft"
+    if (shipped / name / f"{name}.xml").exists():
+        return shipped
+    raise AircraftError(f"aircraft {name!r} is neither in {ours.parent} nor shipped with JSBSim")
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Where a flight starts, in SI: height above ground, true airspeed, compass heading, bank, flight path."""
+
+    height_m: float
+    airspeed_mps: float
+    heading_deg: float = 0.0
+    bank_deg: float = 0.0
+    gamma_deg: float = 0.0
+    lat_deg: float = 0.0
+    lon_deg: float = 0.0
+    terrain_m: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class State:
+    """The SI flight state: position (geodetic, height above ground), air and ground velocity, attitude and
+    the rates the inner loops damp with (roll rate p, pitch-angle rate; not body q, which a turn makes non-zero)."""
+
+    t: float
+    lat_deg: float
+    lon_deg: float
+    height_m: float
+    airspeed_mps: float
+    climb_mps: float
+    bank_rad: float
+    pitch_rad: float
+    heading_rad: float
+    sideslip_rad: float
+    alpha_rad: float
+    v_east_mps: float
+    v_north_mps: float
+    roll_rate_rad_s: float
+    pitch_angle_rate_rad_s: float
+
+    @property
+    def finite(self) -> bool:
+        return math.isfinite(self.lat_deg + self.lon_deg + self.height_m + self.airspeed_mps)
+
+    @property
+    def ground_velocity(self) -> complex:
+        return complex(self.v_east_mps, self.v_north_mps)
+
+
+_STATE_PROPERTIES = ("simulation/sim-time-sec", "position/lat-geod-deg", "position/long-gc-deg", "position/h-agl-ft",
+                     "velocities/vtrue-fps", "velocities/h-dot-fps", "attitude/phi-rad", "attitude/theta-rad",
+                     "attitude/psi-rad", "aero/beta-rad", "aero/alpha-rad", "velocities/v-east-fps",
+                     "velocities/v-north-fps", "velocities/p-rad_sec", "velocities/thetadot-rad_sec")
+
+
+class Airframe:
+    """One JSBSim instance with an aircraft loaded, keeping the package's engines and systems reachable."""
+
+    def __init__(self, name: str, dt: float = DEFAULT_DT):
+        root = Path(jsbsim.get_default_root_dir())
+        fdm = jsbsim.FGFDMExec(None)
+        fdm.set_debug_level(0)
+        if not fdm.load_model_with_paths(name, str(aircraft_dir(name)), str(root / "engine"), str(root / "systems")):
+            raise AircraftError(f"JSBSim could not load aircraft {name!r}")
+        fdm.set_dt(dt)
+        self.fdm, self.name, self.dt = fdm, name, dt
+        manager = fdm.get_property_manager()
+        self._state = tuple(manager.get_node(p) for p in _STATE_PROPERTIES)
+        self._air = tuple(manager.get_node(p) for p in ("atmosphere/wind-down-fps", "atmosphere/wind-east-fps",
+                                                         "atmosphere/wind-north-fps"))
+        self._controls = tuple(manager.get_node(p) for p in ("fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
+                                                              "fcs/elevator-cmd-norm"))
+
+    # --- stepping and reading ------------------------------------------------------------------------
+    def run(self) -> None:
+        self.fdm.run()
+
+    @property
+    def time_s(self) -> float:
+        return self._state[0].get_double_value()
+
+    def state(self) -> State:
+        (t, lat, lon, h, v, hdot, phi, theta, psi, beta, alpha, ve, vn, p, thetadot) = (
+            n.get_double_value() for n in self._state)
+        return State(t, lat, lon, h * FT, v * FPS, hdot * FPS, phi, theta, psi, beta, alpha, ve * FPS, vn * FPS, p,
+                     thetadot)
+
+    def height_m(self) -> float:
+        return self._state[3].get_double_value() * FT
+
+    def accelerations(self) -> tuple[float, float, float]:
+        """Body accelerations udot, wdot (ft/s^2, as the trim residuals use them) and pitch acceleration qdot."""
+        fdm = self.fdm
+        return (fdm["accelerations/udot-ft_sec2"], fdm["accelerations/wdot-ft_sec2"],
+                fdm["accelerations/qdot-rad_sec2"])
+
+    def wing(self, height_m: float) -> tuple[float, float, float]:
+        """(weight N, wing area m^2, air density kg/m^3 at this height above the default field)."""
+        fdm = self.fdm
+        fdm["ic/h-agl-ft"] = m_to_ft(height_m)
+        fdm.run_ic()
+        return (fdm["inertia/weight-lbs"] * LBF, fdm["metrics/Sw-sqft"] * FT2,
+                fdm["atmosphere/rho-slugs_ft3"] * SLUG_FT3)
+
+    # --- writing -------------------------------------------------------------------------------------
+    def set_controls(self, aileron: float, rudder: float, elevator: float) -> None:
+        """Surface commands in [-1, 1]: +aileron rolls right, -rudder opposes +sideslip, +elevator is nose down."""
+        a, r, e = self._controls
+        a.set_double_value(aileron)
+        r.set_double_value(rudder)
+        e.set_double_value(elevator)
+
+    def set_air(self, updraft_mps: float, wind_east_mps: float = 0.0, wind_north_mps: float = 0.0) -> None:
+        """The air motion at the aircraft, updraft positive up (JSBSim's wind-down is negative for rising air).
+        JSBSim keeps the values: set them every step."""
+        down, east, north = self._air
+        down.set_double_value(-mps_to_fps(updraft_mps))
+        east.set_double_value(mps_to_fps(wind_east_mps))
+        north.set_double_value(mps_to_fps(wind_north_mps))
+
+    def start(self, s: InitialState, alpha_deg: float | None = None) -> None:
+        """Write the initial conditions (SI in, JSBSim units out) and run_ic()."""
+        fdm = self.fdm
+        values = {
+            "ic/lat-geod-deg": s.lat_deg, "ic/long-gc-deg": s.lon_deg,
+            "ic/terrain-elevation-ft": m_to_ft(s.terrain_m), "ic/h-agl-ft": m_to_ft(s.height_m),
+            "ic/psi-true-deg": s.heading_deg, "ic/vt-fps": mps_to_fps(s.airspeed_mps),
+            "ic/gamma-deg": s.gamma_deg, "ic/phi-deg": s.bank_deg,
+        }
+        if alpha_deg is not None:
+            values["ic/alpha-deg"] = alpha_deg
+        for key, value in values.items():
+            fdm[key] = value
+        if s.bank_deg:
+            rate = G * math.tan(math.radians(s.bank_deg)) / s.airspeed_mps      # coordinated turn rate
+            phi, theta = math.radians(s.bank_deg), math.radians(s.gamma_deg + (alpha_deg or 0.0))
+            fdm["ic/p-rad_sec"] = -rate * math.sin(theta)
+            fdm["ic/q-rad_sec"] = rate * math.sin(phi) * math.cos(theta)
+            fdm["ic/r-rad_sec"] = rate * math.cos(phi) * math.cos(theta)
+        fdm.run_ic()

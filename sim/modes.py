@@ -1,0 +1,33 @@
+"""Flight modes of the mission runner and their transitions, in one place.
+
+``CRUISE`` follows the planned route; ``THERMAL`` circles a thermal waypoint until the climb is done; ``REJOIN``
+flies back onto the route after a thermal, until within the rejoin tolerance (it may meet the next thermal on the
+way). The values are the mode codes stored in the flight records.
+"""
+from __future__ import annotations
+
+from enum import IntEnum
+
+
+class Mode(IntEnum):
+    CRUISE = 0
+    THERMAL = 1
+    REJOIN = 2
+
+
+#: the transitions the runner may make; anything else is a bug, raised as one
+TRANSITIONS = {
+    Mode.CRUISE: {Mode.THERMAL},                  # reached a thermal waypoint
+    Mode.THERMAL: {Mode.REJOIN},                  # the climb is done (gain, weak, time)
+    Mode.REJOIN: {Mode.CRUISE, Mode.THERMAL},     # back on the route, or at the next thermal first
+}
+
+
+class ModeMachine:
+    def __init__(self, mode: Mode = Mode.CRUISE):
+        self.mode = mode
+
+    def go(self, new: Mode) -> None:
+        if new not in TRANSITIONS[self.mode]:
+            raise RuntimeError(f"flight mode {self.mode.name} cannot go to {new.name}")
+        self.mode = new

@@ -1,0 +1,89 @@
+"""Thermalling (ours; the thesis plans no climb): circling a thermal waypoint, deciding when the climb is done,
+and leaving on the next leg's course.
+
+On reaching a thermal waypoint the glider circles the thermal's centre at its current height (drifted with the
+wind) at the thermalling bank, until it has gained the planned height or its filtered climb stays weak; it then
+leaves as soon as its course lies along the next leg (or after one more circle).
+"""
+from __future__ import annotations
+
+import cmath
+import math
+from dataclasses import dataclass
+
+from planner.flight_mechanics import circling_radius
+from sim.guidance import circle_geometry
+from sim.params import ThermalGains
+
+EXIT_COURSE_DEG = 10.0
+
+
+@dataclass
+class ThermalVisit:
+    """One thermal as flown: planned gain, entry and exit (time, height) and why it was left."""
+
+    id: str
+    planned_gain_m: float
+    entry_t: float
+    entry_height_m: float
+    exit_t: float = math.nan
+    exit_height_m: float = math.nan
+    reason: str = ""
+
+    @property
+    def achieved_gain_m(self) -> float:
+        return self.exit_height_m - self.entry_height_m
+
+    @property
+    def time_s(self) -> float:
+        return self.exit_t - self.entry_t
+
+
+class ClimbMonitor:
+    """Decides when to leave a thermal: planned gain reached, or the filtered climb stayed weak too long."""
+
+    def __init__(self, gains: ThermalGains, entry_height: float, planned_gain: float, t_entry: float):
+        self.gains, self.entry_height, self.planned_gain, self.t_entry = gains, entry_height, planned_gain, t_entry
+        self.climb, self.weak_since = 0.0, None
+
+    def step(self, t: float, height: float, climb: float, dt: float) -> str | None:
+        """None to keep circling, else why to leave: 'gain', 'weak' or 'time'."""
+        self.climb += (climb - self.climb) * dt / self.gains.climb_filter_s
+        if height - self.entry_height >= self.planned_gain:
+            return "gain"
+        if t - self.t_entry >= self.gains.max_time_s:
+            return "time"
+        if t - self.t_entry < self.gains.settle_s:
+            return None
+        if self.climb >= self.gains.weak_climb_mps:
+            self.weak_since = None
+            return None
+        self.weak_since = t if self.weak_since is None else self.weak_since
+        return "weak" if t - self.weak_since >= self.gains.weak_time_s else None
+
+
+class Circling:
+    """One thermal visit in progress: the circle to fly, the climb monitor, and the exit on course."""
+
+    def __init__(self, gains: ThermalGains, visit: ThermalVisit, airspeed_mps: float, exit_tangent: complex):
+        self.gains, self.visit = gains, visit
+        self.radius = circling_radius(airspeed_mps, gains.bank_deg)
+        self.one_circle_s = 2 * math.pi * self.radius / airspeed_mps
+        self.exit_tangent = exit_tangent
+        self.monitor = ClimbMonitor(gains, visit.entry_height_m, visit.planned_gain_m, visit.entry_t)
+        self.leaving: tuple[str, float] | None = None        # (why, since when) once the climb is done
+
+    def circle(self, here: complex, centre: complex) -> tuple[complex, float, float]:
+        """Tangent, curvature and cross-track of the thermalling circle around ``centre``."""
+        return circle_geometry(here, centre, self.radius)
+
+    def update(self, t: float, height: float, climb: float, dt: float, ground: complex) -> str | None:
+        """Feed the climb; the reason to leave once the climb is done *and* the course lies along the next leg
+        (within EXIT_COURSE_DEG, or after one more circle), else None."""
+        reason = self.monitor.step(t, height, climb, dt)
+        if reason and self.leaving is None:
+            self.leaving = (reason, t)
+        if self.leaving is None:
+            return None
+        aligned = abs(cmath.phase(ground / self.exit_tangent)) < math.radians(EXIT_COURSE_DEG)
+        return self.leaving[0] if aligned or t - self.leaving[1] > 1.5 * self.one_circle_s else None

@@ -1,0 +1,6 @@
+"""``python -m soar``: the ``soar`` command line."""
+import sys
+
+from soar.cli import main
+
+sys.exit(main())

@@ -1,0 +1,110 @@
+"""The layout holds: imports go one way (planner <- sim <- soar), planning never loads JSBSim, the typed plan
+round-trips through plan.json, planning does not depend on the BLAS thread count, and the built wheel works
+from outside the checkout."""
+from __future__ import annotations
+
+import ast
+import json
+import os
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+import pytest
+
+import planner
+from planner.plans import plan_from_dict, plan_to_dict, read_plan, write_plan
+
+ROOT = Path(__file__).resolve().parent.parent
+DEMO = ROOT / "runs" / "demo.toml"
+FORBIDDEN = {"planner": {"sim", "soar", "jsbsim", "mcap", "rerun", "matplotlib", "dask", "pymap3d"},
+             "sim": {"soar"}}
+
+
+def imported_packages(package: str) -> set[tuple[str, str]]:
+    """(module file, top-level package imported) for every import statement of a package, lazy ones included."""
+    found = set()
+    for path in (ROOT / package).rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                found |= {(path.name, alias.name.split(".")[0]) for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                found.add((path.name, node.module.split(".")[0]))
+    return found
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_imports_go_one_way(package):
+    wrong = {(f, m) for f, m in imported_packages(package) if m in FORBIDDEN[package]}
+    assert not wrong, f"{package} imports {sorted(wrong)}"
+
+
+def test_planning_from_python_leaves_jsbsim_out():
+    code = ("import sys, planner; s = planner.load_scenario(sys.argv[1]); p = planner.plan(s); "
+            "assert p.routes.feasible; print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('jsbsim', 'sim', 'soar', 'matplotlib')))")
+    out = subprocess.run([sys.executable, "-c", code, str(DEMO)], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_plan_json_round_trips_into_the_same_types(tmp_path):
+    plan = planner.plan(planner.load_scenario(DEMO))
+    path = write_plan(plan, tmp_path / "plan.json")
+    again = read_plan(path)
+    assert again == plan
+    assert again.route("g1").legs[0].curve == plan.route("g1").legs[0].curve       # exact, not approximate
+    assert json.loads(path.read_text())["format_version"] == 1
+    assert plan_from_dict(plan_to_dict(again)) == plan
+    vsp_only = planner.plan(planner.load_scenario(DEMO), vsp_only=True)
+    assert read_plan(write_plan(vsp_only, tmp_path / "vsp.json")) == vsp_only
+
+
+def test_a_plan_of_another_format_is_refused(tmp_path):
+    plan = planner.plan(planner.load_scenario(DEMO), vsp_only=True)
+    document = plan_to_dict(plan) | {"format_version": 0}
+    (tmp_path / "old.json").write_text(json.dumps(document))
+    with pytest.raises(planner.ScenarioError, match="format_version"):
+        read_plan(tmp_path / "old.json")
+
+
+def _without_timing(path: Path) -> dict:
+    document = json.loads(path.read_text())
+    document["vsp"]["stats"].pop("time_s")
+    document["epp"]["stats"].pop("time_s")
+    return document
+
+
+def test_plan_does_not_depend_on_the_blas_thread_count(tmp_path):
+    outputs = []
+    for threads in ("1", None):
+        env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+        if threads:
+            env["OPENBLAS_NUM_THREADS"] = env["OMP_NUM_THREADS"] = threads
+        out = tmp_path / f"plan-{threads}.json"
+        subprocess.run([sys.executable, "-m", "soar", "plan", str(DEMO), "-o", str(out)], env=env, check=True,
+                       capture_output=True)
+        outputs.append(_without_timing(out))
+    assert outputs[0] == outputs[1]
+
+
+def test_the_wheel_installs_and_flies_the_demo_from_outside_the_checkout(tmp_path):
+    """Build the wheel, install it (alone: its dependencies come from this environment) into a fresh virtual
+    environment, and fly the demo from a folder that is not the checkout."""
+    dist = tmp_path / "dist"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(dist),
+                    str(ROOT)], check=True, capture_output=True)
+    (wheel,) = dist.glob("coopsoar-*.whl")
+    env_dir = tmp_path / "venv"
+    venv.create(env_dir, system_site_packages=True, with_pip=True)
+    python = env_dir / "bin" / "python"
+    subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True, capture_output=True)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    where = subprocess.run([python, "-c", "import planner, aircraft; print(planner.__file__, aircraft.__file__)"],
+                           cwd=elsewhere, capture_output=True, text=True, check=True).stdout.split()
+    assert all(str(env_dir) in p for p in where), where                # the wheel's copy, not the checkout's
+    run = subprocess.run([env_dir / "bin" / "soar", "fly", str(DEMO), "-o", str(tmp_path / "run"), "--rerun", "off"],
+                         cwd=elsewhere, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert (tmp_path / "run" / "report.html").exists() and (tmp_path / "run" / "summary.json").exists()
