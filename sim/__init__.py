@@ -5,8 +5,18 @@ never the application.
     import planner, sim
     scenario = planner.load_scenario("runs/demo.toml")
     flights = sim.fly_plan(scenario, planner.plan(scenario))    # one sim.GliderFlight per glider
-"""
-from sim.flight import FlightConfig, GliderFlight, fly_plan
-from sim.thermals import ThermalField
 
-__all__ = ["FlightConfig", "GliderFlight", "ThermalField", "fly_plan"]
+The entry points are loaded on first use, so that importing a light module of the package (``sim.params``, say,
+from ``soar plan``) does not start JSBSim.
+"""
+from importlib import import_module
+
+_ENTRY_POINTS = {"fly_plan": "sim.flight", "FlightConfig": "sim.flight", "GliderFlight": "sim.flight",
+                 "ThermalField": "sim.thermals"}
+__all__ = sorted(_ENTRY_POINTS)
+
+
+def __getattr__(name: str):
+    if name in _ENTRY_POINTS:
+        return getattr(import_module(_ENTRY_POINTS[name]), name)
+    raise AttributeError(f"module 'sim' has no attribute {name!r}")

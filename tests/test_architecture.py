@@ -48,6 +48,20 @@ def test_planning_from_python_leaves_jsbsim_out():
     assert out.stdout.strip() == "[]"
 
 
+def test_soar_plan_leaves_jsbsim_out(tmp_path):
+    code = ("import sys; from soar.cli import main; assert main(['plan', sys.argv[1], '-o', sys.argv[2]]) == 0; "
+            "print('jsbsim' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code, str(DEMO), str(tmp_path / "plan.json")], capture_output=True,
+                         text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "False"
+
+
+def test_sim_exports_its_flight_entry_point():
+    import sim
+
+    assert sim.fly_plan.__module__ == "sim.flight" and sim.ThermalField.__module__ == "sim.thermals"
+
+
 def test_plan_json_round_trips_into_the_same_types(tmp_path):
     plan = planner.plan(planner.load_scenario(DEMO))
     path = write_plan(plan, tmp_path / "plan.json")
