@@ -13,12 +13,12 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import planner  # noqa: E402
+from planner.air import ThermalField  # noqa: E402
 from planner.plans import Plan  # noqa: E402
 from planner.routes import RoutePlan  # noqa: E402
 from planner.scenario import load_scenario  # noqa: E402
 from sim.flight import fly_plan  # noqa: E402
 from sim.jsbsim_io import Airframe, InitialState  # noqa: E402
-from sim.thermals import ThermalField  # noqa: E402
 from sim.trim import trim_glider  # noqa: E402
 
 SCENARIO = ROOT / "runs" / "thesis" / "s1.toml"

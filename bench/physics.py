@@ -13,11 +13,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from planner.air import ThermalField  # noqa: E402
 from planner.scenario import Thermal  # noqa: E402
 from sim.control import InnerLoops  # noqa: E402
 from sim.jsbsim_io import Airframe, InitialState  # noqa: E402
 from sim.params import load_params  # noqa: E402
-from sim.thermals import ThermalField  # noqa: E402
 from sim.trim import trim_glider  # noqa: E402
 
 STEPS = 60_000          # 500 simulated seconds at 120 Hz

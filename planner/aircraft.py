@@ -34,3 +34,13 @@ def polar_defaults(aircraft: str) -> dict[str, float]:
 def load_polar(aircraft: str) -> dict:
     """The measured polar of an aircraft (raises FileNotFoundError when it has none)."""
     return tomllib.loads(polar_file(aircraft).read_text(encoding="utf-8"))
+
+
+def circling_bank_deg(aircraft: str, default: float) -> float:
+    """The bank the autopilot circles thermals at (``[thermal.bank_deg]`` of the aircraft's params.toml, read
+    as plain data, as the polar is), so that the planner predicts the climb of the circle actually flown."""
+    path = aircraft_folder(aircraft) / "params.toml"
+    if not path.exists():
+        return default
+    entry = tomllib.loads(path.read_text(encoding="utf-8")).get("thermal", {}).get("bank_deg", {})
+    return float(entry.get("value", default))

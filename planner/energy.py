@@ -11,7 +11,8 @@ import bisect
 
 import numpy as np
 
-from planner.flight_mechanics import G, turn_sink_coefficient
+from planner.flight_mechanics import G
+from planner.glide import GlidePolar
 from planner.ph.quintic import PHQuintic
 from planner.routes import GliderRoute
 from planner.scenario import Glider, Scenario
@@ -61,40 +62,18 @@ class PlanEnergyModel:
 
 
 class TurnAwareModel:
-    """Sink at the planned cruise speed and at the bank that the PH curve's curvature needs, integrated along
-    the curve, from the measured polar (``aircraft/<name>/polar.toml``).
-
-    sink(V, phi) = straight sink measured at V (interpolated in the polar's straight table)
-                   x the parabolic polar's turn factor 1 + c kappa^2 (``turn_sink_coefficient``, the same that
-                     the planner's turn-aware EPP cost uses)
-                   x the turn table's correction at phi,
-    where the correction is the ratio of measured to so-predicted sink at each bank of the turn table,
-    interpolated in bank (1.00 for our model, up to 1.16 for sgs126 at 45 deg, which holds opposite aileron and
-    some slip). A test holds the model to both tables. The bank of a coordinated turn on curvature kappa is
-    atan(V^2 kappa / g).
+    """Sink at the planned cruise speed and at the bank that the PH curve's curvature needs (the polar's
+    ``GlidePolar.sink``), integrated along the curve, from the measured polar. A test holds the model to the
+    polar's straight and turn tables. The bank of a coordinated turn on curvature kappa is atan(V^2 kappa / g).
     """
 
     def __init__(self, polar: dict, cruise_speed_mps: float, samples_per_leg: int = 400):
-        self.polar = polar
+        self.glide = GlidePolar(polar)
         self.samples = samples_per_leg
-        self.table_speeds = np.array([p["speed_mps"] for p in polar["straight"]])
-        self.table_sinks = np.array([p["sink_mps"] for p in polar["straight"]])
-        banks, ratios = [0.0], [1.0]
-        for turn in polar["turn"]:
-            bank = np.radians(turn["bank_deg"])
-            banks.append(bank)
-            ratios.append(turn["sink_mps"] / self._uncorrected_sink(turn["speed_mps"], bank))
-        self.turn_banks, self.turn_ratios = np.array(banks), np.array(ratios)
         self.speed = cruise_speed_mps
 
-    def _uncorrected_sink(self, speed: float, bank_rad):
-        straight = np.interp(speed, self.table_speeds, self.table_sinks)
-        curvature = G * np.tan(bank_rad) / speed ** 2
-        return straight * (1.0 + turn_sink_coefficient(self.polar, speed) * curvature ** 2)
-
     def sink(self, bank_rad):
-        correction = np.interp(np.abs(bank_rad), self.turn_banks, self.turn_ratios)
-        return self._uncorrected_sink(self.speed, bank_rad) * correction
+        return self.glide.sink(self.speed, bank_rad)
 
     def bank_for(self, curvature):
         return np.arctan(self.speed ** 2 * np.abs(curvature) / G)

@@ -53,7 +53,12 @@ def compass_to_complex(heading_deg: float) -> complex:
 
 @dataclass(frozen=True)
 class RouteProblem:
-    """One glider's chain: points[0] = start, points[-1] = goal; smooth[j] says point j+1 is an interest point."""
+    """One glider's chain: points[0] = start, points[-1] = goal; smooth[j] says point j+1 is an interest point.
+
+    Leg j ends at points[j + 1] and the next leg starts there, unless ``exits[j]`` gives another place (a
+    climb that drifted with the wind ends downwind of where it began). ``leg_kappa`` bounds each leg's
+    curvature (default: ``kappa_max`` for all); ``leg_weights`` weigh each leg's cost (its predicted height loss
+    per metre, relative to the mean: default 1); ``airspeeds`` are kept on the legs for the flight."""
 
     ids: tuple[str, ...]
     points: tuple[complex, ...]
@@ -62,10 +67,27 @@ class RouteProblem:
     goal_heading: complex | None
     kappa_max: float
     turn_cost_m2: float = 0.0       # c of the turn-aware cost L + c * integral of kappa^2 ds (0: the thesis's L)
+    exits: tuple[complex | None, ...] | None = None
+    leg_kappa: tuple[float, ...] | None = None
+    leg_weights: tuple[float, ...] | None = None
+    airspeeds: tuple[float, ...] | None = None
 
     @property
     def n_legs(self) -> int:
         return len(self.points) - 1
+
+    @property
+    def starts(self) -> np.ndarray:
+        exits = self.exits or (None,) * (self.n_legs - 1)
+        return np.array([self.points[0]] + [e if e is not None else p for e, p in zip(exits, self.points[1:-1])])
+
+    @property
+    def ends(self) -> np.ndarray:
+        return np.array(self.points[1:])
+
+    @property
+    def kappa_limits(self) -> np.ndarray:
+        return np.array(self.leg_kappa if self.leg_kappa is not None else [self.kappa_max] * self.n_legs)
 
 
 class _Layout:
@@ -155,11 +177,12 @@ class _Program:
         self.wq = np.full(BENDING_SAMPLES, 2.0)
         self.wq[1::2], self.wq[[0, -1]] = 4.0, 1.0
         self.wq /= 3.0 * (BENDING_SAMPLES - 1)                   # Simpson's rule on [0, 1]
-        points = np.array(problem.points)
-        self.scale = max(float(np.abs(np.diff(points)).max()), 1.0)
+        chords = problem.ends - problem.starts
+        self.scale = max(float(np.abs(chords).max()), 1.0)
         self.bend_weight = problem.turn_cost_m2 / self.scale ** 2
-        self.chords = np.diff(points) / self.scale
-        self.kappa = problem.kappa_max * self.scale * (1.0 - margin)
+        self.weights = None if problem.leg_weights is None else np.array(problem.leg_weights)
+        self.chords = chords / self.scale
+        self.kappa = problem.kappa_limits * self.scale * (1.0 - margin)
         self.sigma_min = SIGMA_MIN_FRACTION * np.abs(self.chords)
         t = np.linspace(0.0, 1.0, samples)
         self.B, self.dB = bernstein.basis(2, t), bernstein.derivative_basis(2, t)
@@ -180,7 +203,8 @@ class _Program:
     def bending(self, x) -> float:
         """Integral of kappa^2 ds over all legs (scaled units): 4 N^2 / sigma^3 dt, by Simpson's rule."""
         sigma2, numerator, _, _ = self._curvature_terms(self.coefficients(x)[0], self.Bq, self.dBq)
-        return float(np.sum(4 * numerator ** 2 / sigma2 ** 1.5 @ self.wq))
+        per_leg = 4 * numerator ** 2 / sigma2 ** 1.5 @ self.wq
+        return float(np.sum(per_leg if self.weights is None else per_leg * self.weights))
 
     def bending_jac(self, x):
         W, dw1 = self.coefficients(x)
@@ -188,7 +212,11 @@ class _Program:
         d_numerator = (8 * numerator / sigma2 ** 1.5 * self.wq)[..., None]
         d_sigma2 = (-6 * numerator ** 2 / sigma2 ** 2.5 * self.wq)[..., None]
         g = np.sum(d_numerator * g_numerator + d_sigma2 * g_sigma2, axis=1)        # (legs, 3)
-        return self.layout.real_gradient(_fold(g, dw1).reshape(1, -1))[0]
+        return self.layout.real_gradient(_fold(self._weighted(g), dw1).reshape(1, -1))[0]
+
+    def _weighted(self, per_leg: np.ndarray) -> np.ndarray:
+        """Per-leg gradient rows, each times its leg's weight."""
+        return per_leg if self.weights is None else per_leg * self.weights[:, None]
 
     def objective(self, x) -> float:
         """The cost (3.4.7): total arc length, plus c * bending energy under the turn-aware energy model."""
@@ -217,11 +245,12 @@ class _Program:
         return float(np.max(4 * np.abs(self.continuity(x)) / np.abs(W[j, 2]) ** 4) / self.scale)
 
     def length(self, x):
-        return float(_arc_lengths(self.coefficients(x)[0]).sum())
+        lengths = _arc_lengths(self.coefficients(x)[0])
+        return float((lengths if self.weights is None else lengths * self.weights).sum())
 
     def length_jac(self, x):
         W, dw1 = self.coefficients(x)
-        return self.layout.real_gradient(_fold(_length_gradient(W), dw1).reshape(1, -1))[0]
+        return self.layout.real_gradient(_fold(self._weighted(_length_gradient(W)), dw1).reshape(1, -1))[0]
 
     def continuity(self, x):
         W, _ = self.coefficients(x)
@@ -241,9 +270,9 @@ class _Program:
         """kappa sigma^2 - 2N >= 0 and kappa sigma^2 + 2N >= 0 at every sample of every leg (over kappa), and
         sigma >= sigma_min: both sides of the first two vanish at a cusp (w = 0), which the third excludes."""
         sigma2, numerator, _, _ = self._curvature_terms(self.coefficients(x)[0], self.B, self.dB)
-        return np.concatenate([(self.kappa * sigma2 - 2 * numerator).ravel(),
-                               (self.kappa * sigma2 + 2 * numerator).ravel(),
-                               self.kappa * (np.sqrt(sigma2) - self.sigma_min[:, None]).ravel()]) / self.kappa
+        k = self.kappa[:, None]
+        return np.concatenate([((k * sigma2 - 2 * numerator) / k).ravel(), ((k * sigma2 + 2 * numerator) / k).ravel(),
+                               (k * (np.sqrt(sigma2) - self.sigma_min[:, None]) / k).ravel()])
 
     def curvature_jac(self, x):
         W, dw1 = self.coefficients(x)
@@ -252,11 +281,12 @@ class _Program:
         sigma = np.abs(W @ self.B.T)[..., None] ** 2
         C = self.layout.C.reshape(n_legs, 2, -1)                 # each leg's rows of C: the Jacobian is blockwise
         blocks = []
-        for term in (self.kappa * g_sigma2 - 2 * g_numerator, self.kappa * g_sigma2 + 2 * g_numerator,
-                     self.kappa * g_sigma2 / (2 * sigma)):                     # d sigma = d(sigma^2) / 2 sigma
+        k = self.kappa[:, None, None]
+        for term in (k * g_sigma2 - 2 * g_numerator, k * g_sigma2 + 2 * g_numerator,
+                     k * g_sigma2 / (2 * sigma)):                     # d sigma = d(sigma^2) / 2 sigma
             folded = _fold(term, dw1[:, None, :])                                  # (legs, samples, 2)
             blocks.append(np.real(np.einsum("lsk,lkn->lsn", np.conj(folded), C)).reshape(n_legs * samples, -1))
-        return np.vstack(blocks) / self.kappa
+        return np.vstack(blocks) / np.tile(np.repeat(self.kappa, samples), 3)[:, None]
 
     @staticmethod
     def _curvature_terms(W, B, dB):
@@ -283,17 +313,17 @@ class _Program:
 
     def curves(self, x) -> list[PHQuintic]:
         W = self.coefficients(x)[0] * math.sqrt(self.scale)
-        return [PHQuintic(self.problem.points[j], *W[j]) for j in range(self.problem.n_legs)]
+        starts = self.problem.starts
+        return [PHQuintic(complex(starts[j]), *W[j]) for j in range(self.problem.n_legs)]
 
 
 def _tangents(problem: RouteProblem) -> tuple[list[complex], list[complex]]:
     """End derivatives (d0, d1) of every leg for the Hermite start: headings at start and goal, the mean of the
     chord directions at interest points (shared by both legs), the chord directions at thermals."""
-    p = np.array(problem.points)
-    chords = np.diff(p)
+    chords = problem.ends - problem.starts
     unit = chords / np.maximum(np.abs(chords), 1e-9)
     # a leg shorter than a half turn at the bound gets room to turn: tangents of at least pi / kappa_max
-    length = np.maximum(np.abs(chords), math.pi / problem.kappa_max)
+    length = np.maximum(np.abs(chords), math.pi / problem.kappa_limits)
     d0 = [complex(length[0] * problem.start_heading)]
     d1 = []
     for j in range(1, problem.n_legs):
@@ -313,10 +343,10 @@ def _tangents(problem: RouteProblem) -> tuple[list[complex], list[complex]]:
 
 def _hermite_start(problem: RouteProblem, scale: float) -> np.ndarray:
     d0, d1 = _tangents(problem)
-    points = [z / scale for z in problem.points]
+    starts, ends = problem.starts / scale, problem.ends / scale
     W = []
     for j in range(problem.n_legs):
-        curve = hermite(points[j], d0[j] / scale, points[j + 1], d1[j] / scale)
+        curve = hermite(complex(starts[j]), d0[j] / scale, complex(ends[j]), d1[j] / scale)
         w = np.array([curve.w0, curve.w1, curve.w2])
         if j > 0 and problem.smooth[j - 1] and abs(w[0] + W[-1][2]) < abs(w[0] - W[-1][2]):
             w = -w                           # same curve; matches the sign of the shared coefficient
@@ -326,10 +356,10 @@ def _hermite_start(problem: RouteProblem, scale: float) -> np.ndarray:
 
 def _violations(problem: RouteProblem, curves: list[PHQuintic]) -> list[tuple[float, list[Violation]]]:
     """Certified max |kappa| and the violated constraints of every leg."""
-    limit = problem.kappa_max
+    limits = problem.kappa_limits
     out = []
     for j, curve in enumerate(curves):
-        found = []
+        found, limit = [], float(limits[j])
         _, upper = curvature_bound(curve, kappa_max=limit)
         if upper > limit * (1 + 1e-9):
             found.append(Violation("curvature", upper, limit))
@@ -354,7 +384,7 @@ def _solve(program: _Program, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
                       method="SLSQP", bounds=bounds, options=options)
     x, iterations = result.x, int(result.nit)
     for weight in PENALTY_WEIGHTS if program.smooth_joints else ():
-        if program.curvature_jump(x) <= CONTINUITY_TOL * program.problem.kappa_max:
+        if program.curvature_jump(x) <= CONTINUITY_TOL * float(program.problem.kappa_limits.min()):
             break
         value, gradient = program.penalised(weight)
         result = minimize(value, x, jac=gradient, constraints=[program.curvature_constraint()], method="SLSQP",
@@ -401,16 +431,23 @@ def _badness(checked) -> float:
 
 def _route(problem: RouteProblem, glider_id: str, best, iterations: int) -> GliderRoute:
     _, curves, checked, message = best
-    legs = tuple(Leg(problem.ids[j], problem.ids[j + 1], curve, abs(problem.points[j + 1] - problem.points[j]),
-                     upper, tuple(found)) for j, (curve, (upper, found)) in enumerate(zip(curves, checked)))
+    chords = np.abs(problem.ends - problem.starts)
+    airspeeds = problem.airspeeds or (None,) * problem.n_legs
+    legs = tuple(Leg(problem.ids[j], problem.ids[j + 1], curve, float(chords[j]), upper, tuple(found), airspeeds[j])
+                 for j, (curve, (upper, found)) in enumerate(zip(curves, checked)))
     return GliderRoute(glider_id, legs, iterations, message)
 
 
-def route_problems(scenario, vsp_plan) -> list[RouteProblem]:
-    """The chain of points of every glider of a VSP plan (``planner.vsp.problem.VisitPlan``)."""
+def route_problems(scenario, vsp_plan, forecast=None, heights: dict | None = None) -> list[RouteProblem]:
+    """The chain of points of every glider of a VSP plan (``planner.vsp.problem.VisitPlan``).
+
+    Under the physical model (``forecast``, a ``planner.prediction.Forecast``, with the planned height at each
+    waypoint) a thermal is entered over its drifted centre at the entry height and left over the drifted centre
+    at the exit height; each leg gets its airspeed, its curvature bound at its largest ground speed, and a cost
+    weight proportional to its height loss per metre."""
     limit = kappa_max(scenario.planner.bank_limit_deg, scenario.planner.cruise_speed_mps)
     turn_cost = 0.0
-    if scenario.planner.energy_model == "turn-aware":
+    if scenario.planner.energy_model != "thesis":
         turn_cost = turn_sink_coefficient(load_polar(scenario.aircraft), scenario.planner.cruise_speed_mps)
     waypoints, n_ip = scenario.waypoints, len(scenario.interest_points)
     out = []
@@ -418,15 +455,37 @@ def route_problems(scenario, vsp_plan) -> list[RouteProblem]:
         ids = (glider.id,) + tuple(waypoints[j].id for j in seq) + ("goal",)
         points = (complex(*glider.start),) + tuple(complex(*waypoints[j].at) for j in seq) + (complex(*glider.goal),)
         goal_heading = None if glider.goal_heading_deg is None else compass_to_complex(glider.goal_heading_deg)
-        out.append(RouteProblem(ids, points, tuple(j < n_ip for j in seq), compass_to_complex(glider.heading_deg),
-                                goal_heading, limit, turn_cost))
+        problem = RouteProblem(ids, points, tuple(j < n_ip for j in seq), compass_to_complex(glider.heading_deg),
+                               goal_heading, limit, turn_cost)
+        out.append(problem if forecast is None else _in_the_air(problem, forecast, heights, seq, n_ip, waypoints))
     return out
 
 
-def plan_routes(scenario, vsp_plan) -> RoutePlan:
-    """EPP for every glider of a feasible VSP plan."""
+def _in_the_air(problem: RouteProblem, forecast, heights: dict, seq, n_ip: int, waypoints) -> RouteProblem:
+    """The route problem with the thermals where the forecast air puts them, and each leg's flight."""
+    from dataclasses import replace
+
+    points, exits = list(problem.points), []
+    for k, j in enumerate(seq):
+        if j < n_ip:
+            exits.append(None)
+            continue
+        thermal = waypoints[j].id
+        points[k + 1] = forecast.centre(thermal, heights[thermal])
+        exits.append(complex(*forecast.climb(thermal, heights[thermal]).exit_at))
+    chain = replace(problem, points=tuple(points), exits=tuple(exits))
+    starts, ends = chain.starts, chain.ends
+    airspeeds = tuple(forecast.airspeed(complex(a), complex(b)) for a, b in zip(starts, ends))
+    kappas = tuple(forecast.kappa_max(v) for v in airspeeds)
+    losses = np.array([forecast.loss_per_metre(complex(a), complex(b), v) for a, b, v in zip(starts, ends, airspeeds)])
+    weights = tuple(losses / losses.mean()) if np.all(np.isfinite(losses)) and losses.mean() > 0 else None
+    return replace(chain, kappa_max=min(kappas), leg_kappa=kappas, leg_weights=weights, airspeeds=airspeeds)
+
+
+def plan_routes(scenario, vsp_plan, forecast=None, heights: dict | None = None) -> RoutePlan:
+    """EPP for every glider of a feasible VSP plan (see ``route_problems`` for the physical model)."""
     started = time.perf_counter()
-    problems = route_problems(scenario, vsp_plan)
+    problems = route_problems(scenario, vsp_plan, forecast, heights)
     routes = tuple(optimise_route(p, g.id) for p, g in zip(problems, scenario.gliders))
-    return RoutePlan(routes, problems[0].kappa_max if problems else 0.0, time.perf_counter() - started,
+    return RoutePlan(routes, min(p.kappa_max for p in problems) if problems else 0.0, time.perf_counter() - started,
                      scenario.planner.energy_model)

@@ -9,13 +9,18 @@ thread, a process pool does not). With the pin, the same scenario gives the same
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
+import numpy as np
 from threadpoolctl import threadpool_limits
 
 from planner.plans import GliderVisits, Plan, Visits
-from planner.routes import GliderRoute, RoutePlan
+from planner.routes import GliderRoute
 from planner.scenario import Scenario
 from planner.vsp.problem import VisitPlan, VspProblem
+
+#: rounds of raising a glider's reserve by what its PH route falls short of it under the full model
+TIGHTENING_ROUNDS = 4
 
 
 class InfeasibleScenario(Exception):
@@ -25,30 +30,76 @@ class InfeasibleScenario(Exception):
 def plan(scenario: Scenario, solver: str = "auto", vsp_only: bool = False) -> Plan:
     """Plan a scenario: VSP, then EPP unless ``vsp_only``. Raises InfeasibleScenario when no joint visitation
     plan exists; routes that break a constraint are kept in the plan, flagged (see :func:`route_problems`)."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        if scenario.planner.energy_model == "physical":
+            return _plan_in_the_air(scenario, solver, vsp_only)
+        return _plan_by_distance(scenario, solver, vsp_only)
+
+
+def _plan_by_distance(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
+    """The thesis's bookkeeping: costs are distances, energies are ranges (height times glide ratio)."""
     from planner.epp import plan_routes
     from planner.vsp import plan_visits
 
-    with threadpool_limits(limits=1, user_api="blas"):
-        visit_plan = plan_visits(scenario, solver)
-        if not visit_plan.feasible:
-            raise InfeasibleScenario(explain_infeasible(scenario))
-        routes = None if vsp_only else plan_routes(scenario, visit_plan)
+    visit_plan = plan_visits(scenario, solver)
+    problem = VspProblem.from_scenario(scenario)
+    if not visit_plan.feasible:
+        raise InfeasibleScenario(explain_infeasible(scenario, problem))
+    routes = None if vsp_only else plan_routes(scenario, visit_plan)
     if routes is not None:
-        routes = RoutePlan(tuple(_with_energy_check(scenario, r) for r in routes.gliders), routes.kappa_max,
-                           routes.time_s, routes.energy_model)
-    return Plan(scenario.name, solver, visits_of(scenario, visit_plan), routes)
+        routes = replace(routes, gliders=tuple(_with_energy_check(scenario, r) for r in routes.gliders))
+    return Plan(scenario.name, solver, visits_of(scenario, visit_plan, problem, "range"), routes)
 
 
-def visits_of(scenario: Scenario, visit_plan: VisitPlan) -> Visits:
-    """The solver's index-based answer in the plan's terms (waypoint ids)."""
-    waypoints, n_ip = scenario.waypoints, len(scenario.interest_points)
+def _plan_in_the_air(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
+    """The physical model: VSP in metres of height at settled nominal heights (``planner.vsp.heights``), EPP
+    in the forecast air, then the verdict of the full model along the PH routes. A glider whose route dips
+    below the reserve somewhere gets its reserve raised by the shortfall and the team is planned again, so a
+    plan is called feasible only when its predicted heights hold everywhere."""
+    from planner.epp import plan_routes
+    from planner.prediction import Forecast
+    from planner.vsp import SOLVERS
+    from planner.vsp.heights import HeightCosts, solve_in_height
+
+    forecast = Forecast(scenario)
+    extra, heights = np.zeros(len(scenario.gliders)), None
+    for _ in range(TIGHTENING_ROUNDS):
+        visit_plan, heights = solve_in_height(forecast, SOLVERS[solver], extra, heights)
+        problem = HeightCosts(forecast, heights, extra).problem()
+        if not visit_plan.feasible:
+            raise InfeasibleScenario(explain_infeasible(scenario, problem, "in the forecast air"))
+        visits = visits_of(scenario, visit_plan, problem, "height")
+        if vsp_only:
+            return Plan(scenario.name, solver, visits)
+        routes = plan_routes(scenario, visit_plan, forecast, heights)
+        routes = replace(routes, gliders=tuple(_with_prediction(scenario, forecast, r) for r in routes.gliders))
+        short = np.array([max(scenario.planner.reserve_m - r.prediction.lowest_height_m, 0.0) for r in routes.gliders])
+        if not short.any():
+            break
+        extra += np.where(short > 0, short + 1.0, 0.0)
+    return Plan(scenario.name, solver, visits, routes)
+
+
+def _with_prediction(scenario: Scenario, forecast, route: GliderRoute) -> GliderRoute:
+    """The route with its predicted heights; energy-feasible when the lowest predicted height, the arrival
+    included, is at least the reserve (``margin_m``: height above the reserve on arrival)."""
+    prediction = forecast.predict(route, scenario.glider(route.id))
+    reserve = scenario.planner.reserve_m
+    return replace(route, prediction=prediction, energy_feasible=bool(prediction.lowest_height_m >= reserve),
+                   margin_m=prediction.arrival_height_m - reserve)
+
+
+def visits_of(scenario: Scenario, visit_plan: VisitPlan, problem: VspProblem, unit: str) -> Visits:
+    """The solver's index-based answer in the plan's terms (waypoint ids), costs and energies in ``unit``
+    (metres of range under the thesis's bookkeeping, of height under the physical model)."""
+    waypoints = scenario.waypoints
     gliders = []
-    for glider, seq, cost in zip(scenario.gliders, visit_plan.sequences, visit_plan.costs):
-        gain = math.fsum(waypoints[j].energy_m for j in seq if j >= n_ip)
+    for g, (glider, seq, cost) in enumerate(zip(scenario.gliders, visit_plan.sequences, visit_plan.costs)):
+        gain = math.fsum(float(problem.delta[j]) for j in seq)
         gliders.append(GliderVisits(glider.id, tuple(waypoints[j].id for j in seq) + ("goal",), cost,
-                                    glider.energy_m, gain))
+                                    float(problem.energy[g]), gain))
     return Visits(tuple(gliders), tuple(waypoints[j].id for j in visit_plan.unvisited), visit_plan.total_cost,
-                  dict(visit_plan.stats))
+                  dict(visit_plan.stats), unit)
 
 
 def _with_energy_check(scenario: Scenario, route: GliderRoute) -> GliderRoute:
@@ -65,16 +116,15 @@ def _with_energy_check(scenario: Scenario, route: GliderRoute) -> GliderRoute:
     return replace(route, energy_feasible=ok, margin_m=budget - travelled)
 
 
-def explain_infeasible(scenario: Scenario) -> str:
-    """Say which gliders make the scenario infeasible and why."""
+def explain_infeasible(scenario: Scenario, problem: VspProblem, where: str = "") -> str:
+    """Say which gliders make the scenario infeasible and why (``where``: in what air, when it matters)."""
     from planner.vsp.dp import GliderTable  # local: only needed on the failure path
 
-    problem = VspProblem.from_scenario(scenario)
     hopeless = [g.id for i, g in enumerate(scenario.gliders)
                 if not (GliderTable(problem, i).length < float("inf")).any()]
     if hopeless:
         return (f"no feasible plan: glider(s) {', '.join(hopeless)} cannot reach the goal "
-                "whatever thermals they are given")
+                f"whatever thermals they are given{' ' + where if where else ''}")
     needy = [g.id for i, g in enumerate(scenario.gliders) if problem.start_goal[i] > problem.energy[i]]
     return (f"no feasible plan: glider(s) {', '.join(needy)} each need a thermal to reach the goal, "
             "and they cannot all have one (a thermal serves one glider)")

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from planner.ph.quintic import PHQuintic
+from planner.prediction import LegPrediction, RoutePrediction, ThermalPrediction
 from planner.routes import GliderRoute, Leg, RoutePlan, Violation
 from planner.scenario import Scenario, ScenarioError
 
@@ -41,10 +42,14 @@ class GliderVisits:
 
 @dataclass(frozen=True)
 class Visits:
+    """The VSP answer; costs and energies are metres of ``unit``: "range" under the thesis's bookkeeping
+    (distance against height x glide ratio), "height" under the physical model."""
+
     gliders: tuple[GliderVisits, ...]
     unvisited: tuple[str, ...]
     total_cost_m: float
     stats: dict = field(default_factory=dict)
+    unit: str = "range"
 
     def glider(self, glider_id: str) -> GliderVisits:
         return next(g for g in self.gliders if g.id == glider_id)
@@ -77,9 +82,9 @@ def _xy(z: complex) -> list[float]:
     return [z.real, z.imag]
 
 
-def _leg_entry(leg: Leg) -> dict:
+def _leg_entry(leg: Leg, predicted: LegPrediction | None) -> dict:
     curve = leg.curve
-    return {
+    entry = {
         "from": leg.start_id, "to": leg.end_id,
         "control_points": [_xy(p) for p in curve.control_points()],
         "preimage": {"p0": _xy(curve.p0), "w": [_xy(curve.w0), _xy(curve.w1), _xy(curve.w2)]},
@@ -88,14 +93,30 @@ def _leg_entry(leg: Leg) -> dict:
         "straight_line_m": leg.straight_line_m,
         "feasible": leg.feasible,
         "violations": [{"constraint": v.constraint, "value": v.value, "limit": v.limit} for v in leg.violations],
+        "airspeed_mps": leg.airspeed_mps,
     }
+    if predicted is not None:
+        entry |= {"predicted_height_loss_m": predicted.height_loss_m, "time_s": predicted.time_s,
+                  "predicted_start_height_m": predicted.start_height_m, "predicted_end_height_m": predicted.end_height_m,
+                  "predicted_lowest_height_m": predicted.lowest_height_m, "predicted_lift_m": predicted.lift_m}
+    return entry
 
 
 def _route_entry(route: GliderRoute) -> dict:
-    return {"id": route.id, "arc_length_m": route.arc_length_m, "straight_line_m": route.straight_line_m,
-            "feasible": route.feasible, "energy_feasible": route.energy_feasible, "margin_m": route.margin_m,
-            "iterations": route.iterations, "message": route.message,
-            "legs": [_leg_entry(leg) for leg in route.legs]}
+    prediction = route.prediction
+    legs = prediction.legs if prediction is not None else (None,) * len(route.legs)
+    entry = {"id": route.id, "arc_length_m": route.arc_length_m, "straight_line_m": route.straight_line_m,
+             "feasible": route.feasible, "energy_feasible": route.energy_feasible, "margin_m": route.margin_m,
+             "iterations": route.iterations, "message": route.message,
+             "legs": [_leg_entry(leg, p) for leg, p in zip(route.legs, legs)]}
+    if prediction is not None:
+        entry |= {"predicted_start_height_m": prediction.start_height_m,
+                  "predicted_arrival_height_m": prediction.arrival_height_m,
+                  "predicted_lowest_height_m": prediction.lowest_height_m, "predicted_time_s": prediction.time_s,
+                  "thermals": [{"id": t.id, "entry_height_m": t.entry_height_m, "predicted_climb_mps": t.climb_mps,
+                                "predicted_gain_m": t.gain_m, "predicted_time_s": t.time_s, "exit_at": list(t.exit_at)}
+                               for t in prediction.thermals]}
+    return entry
 
 
 def plan_to_dict(plan: Plan) -> dict:
@@ -104,7 +125,8 @@ def plan_to_dict(plan: Plan) -> dict:
     document = {"format_version": FORMAT_VERSION, "scenario": plan.scenario, "solver": plan.solver, "vsp": {
         "gliders": [{"id": g.id, "sequence": list(g.sequence), "cost_m": g.cost_m, "energy_m": g.energy_m,
                      "thermal_energy_m": g.thermal_energy_m, "margin_m": g.margin_m} for g in visits.gliders],
-        "unvisited": list(visits.unvisited), "total_cost_m": visits.total_cost_m, "stats": dict(visits.stats)}}
+        "unvisited": list(visits.unvisited), "total_cost_m": visits.total_cost_m, "cost_unit": visits.unit,
+        "stats": dict(visits.stats)}}
     if plan.routes is not None:
         routes = plan.routes
         document["epp"] = {"gliders": [_route_entry(g) for g in routes.gliders], "kappa_max": routes.kappa_max,
@@ -174,8 +196,35 @@ def _read_leg(r: _Reader, data: dict, where: str) -> Leg:
                                  r.get(v, "value", f"{where}.violations", float),
                                  r.get(v, "limit", f"{where}.violations", float))
                        for v in r.get(data, "violations", where, list))
+    airspeed = data.get("airspeed_mps")
     return Leg(r.get(data, "from", where, str), r.get(data, "to", where, str), curve,
-               r.get(data, "straight_line_m", where, float), r.get(data, "max_curvature", where, float), violations)
+               r.get(data, "straight_line_m", where, float), r.get(data, "max_curvature", where, float), violations,
+               None if airspeed is None else r.get(data, "airspeed_mps", where, float))
+
+
+def _read_prediction(r: _Reader, data: dict, where: str) -> RoutePrediction | None:
+    if "predicted_arrival_height_m" not in data:
+        return None
+    legs = []
+    for k, leg in enumerate(data["legs"]):
+        at = f"{where}.legs[{k}]"
+        legs.append(LegPrediction(r.get(leg, "airspeed_mps", at, float), r.get(leg, "time_s", at, float),
+                                  r.get(leg, "predicted_start_height_m", at, float),
+                                  r.get(leg, "predicted_end_height_m", at, float),
+                                  r.get(leg, "predicted_lowest_height_m", at, float),
+                                  r.get(leg, "predicted_lift_m", at, float)))
+    thermals = []
+    for k, t in enumerate(r.get(data, "thermals", where, list)):
+        at = f"{where}.thermals[{k}]"
+        exit_at = r.point(r.get(t, "exit_at", at, list), f"{at}.exit_at")
+        thermals.append(ThermalPrediction(r.get(t, "id", at, str), r.get(t, "entry_height_m", at, float),
+                                          r.get(t, "predicted_climb_mps", at, float),
+                                          r.get(t, "predicted_gain_m", at, float),
+                                          r.get(t, "predicted_time_s", at, float), (exit_at.real, exit_at.imag)))
+    return RoutePrediction(r.get(data, "predicted_start_height_m", where, float), tuple(legs), tuple(thermals),
+                           r.get(data, "predicted_arrival_height_m", where, float),
+                           r.get(data, "predicted_lowest_height_m", where, float),
+                           r.get(data, "predicted_time_s", where, float))
 
 
 def _read_route(r: _Reader, data: dict, where: str) -> GliderRoute:
@@ -185,7 +234,7 @@ def _read_route(r: _Reader, data: dict, where: str) -> GliderRoute:
     margin = data.get("margin_m")
     return GliderRoute(r.get(data, "id", where, str), legs, int(data.get("iterations", 0)),
                        str(data.get("message", "")), bool(data.get("energy_feasible", True)),
-                       math.nan if margin is None else float(margin))
+                       math.nan if margin is None else float(margin), _read_prediction(r, data, where))
 
 
 def _read_visits(r: _Reader, data: dict) -> Visits:
@@ -198,7 +247,8 @@ def _read_visits(r: _Reader, data: dict) -> Visits:
         gliders.append(GliderVisits(r.get(g, "id", where, str), tuple(sequence), r.get(g, "cost_m", where, float),
                                     r.get(g, "energy_m", where, float), r.get(g, "thermal_energy_m", where, float)))
     return Visits(tuple(gliders), tuple(r.get(data, "unvisited", "vsp", list)),
-                  r.get(data, "total_cost_m", "vsp", float), dict(data.get("stats", {})))
+                  r.get(data, "total_cost_m", "vsp", float), dict(data.get("stats", {})),
+                  str(data.get("cost_unit", "range")))
 
 
 def plan_from_dict(document: dict, path: str | Path = "<memory>") -> Plan:

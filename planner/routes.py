@@ -8,8 +8,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from planner.ph.quintic import PHQuintic
+
+if TYPE_CHECKING:
+    from planner.prediction import RoutePrediction
 
 
 @dataclass(frozen=True)
@@ -27,6 +31,7 @@ class Leg:
     straight_line_m: float
     max_curvature: float          # certified upper bound of |kappa| over the whole leg
     violations: tuple[Violation, ...] = ()
+    airspeed_mps: float | None = None    # the airspeed the leg is planned for (None: the cruise speed)
 
     @property
     def arc_length_m(self) -> float:
@@ -39,8 +44,9 @@ class Leg:
 
 @dataclass(frozen=True)
 class GliderRoute:
-    """One glider's PH route; ``energy_feasible`` and ``margin_m`` (range left at the goal) are the VSP energy
-    rule applied to the PH arc lengths, filled in by the planning pipeline."""
+    """One glider's PH route, with the planning pipeline's verdict on its energy: under the thesis's bookkeeping
+    the VSP rule on the PH arc lengths (``margin_m``: range left at the goal), under the physical model the
+    predicted heights (``prediction``; ``margin_m``: height above the reserve on arrival)."""
 
     id: str
     legs: tuple[Leg, ...]
@@ -48,6 +54,7 @@ class GliderRoute:
     message: str
     energy_feasible: bool = True
     margin_m: float = math.nan
+    prediction: RoutePrediction | None = None
 
     @property
     def arc_length_m(self) -> float:

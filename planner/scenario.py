@@ -23,6 +23,10 @@ from planner.flight_mechanics import DEFAULT_BANK_LIMIT_DEG
 DEFAULT_GLIDE_RATIO = 20.0
 DEFAULT_RESERVE_M = 30.0
 DEFAULT_CRUISE_SPEED_MPS = 12.0
+DEFAULT_MIN_CLIMB_MPS = 0.3      # a thermal that gives less than this at the circling radius is not worth circling
+#: "physical": heights predicted in the forecast air (the default); "thesis": distance over glide ratio (the
+#: thesis's bookkeeping); "turn-aware": the thesis's VSP with EPP minimising length plus turning sink
+ENERGY_MODELS = ("physical", "thesis", "turn-aware")
 #: default strength and size of each thermal model: (strength key, strength, size key, size)
 THERMAL_DEFAULTS = {"allen": ("w_star_mps", 2.0, "zi_m", 1200.0),        # mid-range of Allen's monthly means
                     "gaussian": ("peak_mps", 3.0, "radius_m", 60.0)}    # ArduPilot SITL ranges 2-5 m/s, 30-80 m
@@ -33,7 +37,8 @@ SCHEMA: dict[str, set[str]] = {
     "root": {"scenario", "planner", "glider", "interest_point", "thermal", "environment"},
     "scenario": {"name", "aircraft", "origin"},
     "origin": {"lat", "lon"},
-    "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps", "energy_model"},
+    "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps", "energy_model", "ceiling_m",
+                "min_climb_mps"},
     "glider": {"id", "start", "heading_deg", "goal", "goal_heading_deg", "altitude_m", "energy_m"},
     "interest_point": {"id", "at"},
     "thermal": {"id", "at", "gain_m", "energy_m", "model", "w_star_mps", "peak_mps", "zi_m", "radius_m"},
@@ -105,11 +110,17 @@ class Environment:
 
 @dataclass(frozen=True)
 class PlannerSettings:
+    """How to plan: ``cruise_speed_mps`` is the polar's best-glide speed unless the scenario fixes it; under the
+    physical model each leg is then flown at its speed to fly (``speed_to_fly``), else at the fixed speed."""
+
     glide_ratio: float = DEFAULT_GLIDE_RATIO
     reserve_m: float = DEFAULT_RESERVE_M
     bank_limit_deg: float = DEFAULT_BANK_LIMIT_DEG
     cruise_speed_mps: float = DEFAULT_CRUISE_SPEED_MPS
-    energy_model: str = "thesis"        # EPP cost: "thesis" (arc length) or "turn-aware" (+ turning sink)
+    energy_model: str = "thesis"        # one of ENERGY_MODELS ("thesis" for scenarios built in code)
+    speed_to_fly: bool = False          # each leg at the polar's best ground glide in its wind
+    ceiling_m: float = math.inf         # no climb above this height (besides each thermal's own top)
+    min_climb_mps: float = DEFAULT_MIN_CLIMB_MPS
 
 
 @dataclass(frozen=True)
@@ -228,6 +239,7 @@ def _planner(path: Path, doc: dict, aircraft: str) -> PlannerSettings:
     """[planner] settings; absent ones come from the aircraft's measured polar, else from the defaults."""
     t = Table(path, "planner", doc.get("planner", {}), "planner")
     polar = polar_defaults(aircraft)
+    model = _energy_model(t, aircraft, bool(polar))
     return PlannerSettings(
         glide_ratio=t.number("glide_ratio", polar.get("glide_ratio", DEFAULT_GLIDE_RATIO), positive=True),
         reserve_m=t.number("reserve_m", DEFAULT_RESERVE_M, minimum=0.0),
@@ -235,15 +247,18 @@ def _planner(path: Path, doc: dict, aircraft: str) -> PlannerSettings:
                                 positive=True),
         cruise_speed_mps=t.number("cruise_speed_mps", polar.get("cruise_speed_mps", DEFAULT_CRUISE_SPEED_MPS),
                                   positive=True),
-        energy_model=_energy_model(t, aircraft, bool(polar)),
+        energy_model=model,
+        speed_to_fly=model == "physical" and not t.has("cruise_speed_mps"),
+        ceiling_m=t.number("ceiling_m", math.inf, positive=True),
+        min_climb_mps=t.number("min_climb_mps", DEFAULT_MIN_CLIMB_MPS, minimum=0.0),
     )
 
 
 def _energy_model(t: Table, aircraft: str, has_polar: bool) -> str:
-    model = t.text("energy_model", "thesis")
-    if model not in ("thesis", "turn-aware"):
-        t.fail("energy_model", "must be 'thesis' or 'turn-aware'")
-    if model == "turn-aware" and not has_polar:
+    model = t.text("energy_model", "physical" if has_polar else "thesis")
+    if model not in ENERGY_MODELS:
+        t.fail("energy_model", f"must be one of {', '.join(ENERGY_MODELS)}")
+    if model != "thesis" and not has_polar:
         t.fail("energy_model", f"needs the measured polar of {aircraft!r} (run: soar polar {aircraft})")
     return model
 

@@ -1,5 +1,6 @@
 """coopsoar's simulator: JSBSim flight of a plan through a thermal field — physics and flight only (JSBSim I/O,
-trim, inner loops, guidance, thermalling, the thermal field, geodesy, the flight runner). It imports the planner,
+trim, inner loops, guidance, thermalling, geodesy, the flight runner; the air it flies through is the
+planner's model of it, ``planner.air``). It imports the planner,
 never the application.
 
     import planner, sim
@@ -11,8 +12,7 @@ from ``soar plan``) does not start JSBSim.
 """
 from importlib import import_module
 
-_ENTRY_POINTS = {"fly_plan": "sim.flight", "FlightConfig": "sim.flight", "GliderFlight": "sim.flight",
-                 "ThermalField": "sim.thermals"}
+_ENTRY_POINTS = {"fly_plan": "sim.flight", "FlightConfig": "sim.flight", "GliderFlight": "sim.flight"}
 __all__ = sorted(_ENTRY_POINTS)
 
 

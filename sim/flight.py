@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
+from planner.air import ThermalField
 from planner.energy import planned_gain, start_height_m
 from planner.plans import Plan
 from planner.routes import GliderRoute
@@ -26,7 +27,6 @@ from sim.params import AircraftParams, load_params
 from sim.records import FlightRecord, to_columns
 from sim.route import Projection, RouteTracker
 from sim.thermalling import Circling, ThermalVisit
-from sim.thermals import ThermalField
 from sim.trim import trim_glider
 
 
@@ -82,7 +82,11 @@ class Pilot:
         self.legs = route.legs
         self.thermal_ids = {t.id for t in scenario.thermals}
         self.ip_position = {p.id: complex(*p.at) for p in scenario.interest_points}
-        self.speed = scenario.planner.cruise_speed_mps
+        self.speed = scenario.planner.cruise_speed_mps          # circling; each leg has its planned airspeed
+        self.leg_airspeeds = [leg.airspeed_mps or self.speed for leg in route.legs]
+        self.planned_gains = {t.id: planned_gain(scenario, t.id) for t in scenario.thermals}
+        if route.prediction is not None:                        # the physical model says what each climb gives
+            self.planned_gains |= {t.id: t.gain_m for t in route.prediction.thermals}
         self.bank_limit = math.radians(scenario.planner.bank_limit_deg)
         self.result = GliderFlight(self.glider.id)
         self.modes = ModeMachine()
@@ -100,8 +104,11 @@ class Pilot:
         height = start_height_m(self.scenario, self.glider)
         self.wind_east, self.wind_north = float(self.air.wind[0]), float(self.air.wind[1])
         self.airframe.set_air(self.air.updraft_at(*self.glider.start, height), self.wind_east, self.wind_north)
-        trim = trim_glider(self.airframe, InitialState(height, self.speed, self.glider.heading_deg, lat_deg=lat,
-                                                       lon_deg=lon))            # wind set before run_ic
+        start = InitialState(height, self.leg_airspeeds[0], self.glider.heading_deg, lat_deg=lat, lon_deg=lon)
+        trim = trim_glider(self.airframe, start)                      # in the air mass: the wind changes nothing
+        if self.wind_east or self.wind_north:                         # then moving with the air
+            self.airframe.start(replace(start, gamma_deg=trim.gamma_deg), trim.alpha_deg,
+                                (self.wind_east, self.wind_north))
         self.loops = InnerLoops(self.params.inner, trim.elevator, self.airframe.state().pitch_rad)
         self.result.start_height_m = height
 
@@ -125,7 +132,8 @@ class Pilot:
         if self._count % self._guidance_every == 0:           # outer loop at guidance_hz, inner loops every step
             self.bank, self.projection = self._guidance(state, here, ground)
             self._track_interest_points(t, here, self.projection)
-        self.airframe.set_controls(*self.loops.step(state, self.bank, self.speed, self.config.dt))
+        airspeed = self.speed if self.mode is Mode.THERMAL else self.leg_airspeeds[self.leg]
+        self.airframe.set_controls(*self.loops.step(state, self.bank, airspeed, self.config.dt))
         if self._count % self._log_every == 0:
             self._record(state, x, y, updraft, self.projection)
         self.airframe.run()
@@ -164,7 +172,7 @@ class Pilot:
 
     def _enter_thermal(self, state: State, thermal_id: str) -> None:
         self.modes.go(Mode.THERMAL)
-        visit = ThermalVisit(thermal_id, planned_gain(self.scenario, thermal_id), state.t, state.height_m)
+        visit = ThermalVisit(thermal_id, self.planned_gains[thermal_id], state.t, state.height_m)
         leg_out = self.legs[self.leg]                          # the projection has already moved on to it
         exit_tangent = self.tracker.project(leg_out.curve.p0, self.leg, 0.0).tangent
         self.circling = Circling(self.params.thermal, visit, self.speed, exit_tangent)

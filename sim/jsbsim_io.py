@@ -85,6 +85,24 @@ _STATE_PROPERTIES = ("simulation/sim-time-sec", "position/lat-geod-deg", "positi
                      "velocities/v-north-fps", "velocities/p-rad_sec", "velocities/thetadot-rad_sec")
 
 
+def _moving_with_the_air(fdm, s: InitialState, alpha_deg: float, wind_mps: tuple[float, float]) -> None:
+    """Start in a wind with the given airspeed relative to the air, not to the ground.
+
+    JSBSim's run_ic() sets the atmosphere's wind from ``ic/vw-mag-fps`` and ``ic/vw-dir-deg`` (the compass
+    direction the air moves towards) but, measured here (JSBSim 1.3.3), derives the ground velocity from ``ic/vt-fps``
+    with that wind the wrong way round, so the aircraft would start 2 |wind| off its airspeed and trade the
+    difference for height. Giving the ground velocity itself (air velocity plus wind) and the pitch avoids it."""
+    east, north = wind_mps
+    heading, gamma = math.radians(s.heading_deg), math.radians(s.gamma_deg)
+    horizontal = s.airspeed_mps * math.cos(gamma)
+    fdm["ic/vw-mag-fps"] = mps_to_fps(math.hypot(east, north))
+    fdm["ic/vw-dir-deg"] = math.degrees(math.atan2(east, north)) % 360.0
+    fdm["ic/ve-fps"] = mps_to_fps(horizontal * math.sin(heading) + east)
+    fdm["ic/vn-fps"] = mps_to_fps(horizontal * math.cos(heading) + north)
+    fdm["ic/vd-fps"] = mps_to_fps(-s.airspeed_mps * math.sin(gamma))
+    fdm["ic/theta-deg"] = s.gamma_deg + alpha_deg
+
+
 class Airframe:
     """One JSBSim instance with an aircraft loaded, keeping the package's engines and systems reachable."""
 
@@ -150,8 +168,9 @@ class Airframe:
         east.set_double_value(mps_to_fps(wind_east_mps))
         north.set_double_value(mps_to_fps(wind_north_mps))
 
-    def start(self, s: InitialState, alpha_deg: float | None = None) -> None:
-        """Write the initial conditions (SI in, JSBSim units out) and run_ic()."""
+    def start(self, s: InitialState, alpha_deg: float | None = None, wind_mps: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Write the initial conditions (SI in, JSBSim units out) and run_ic(). In a wind (east, north), the
+        aircraft starts moving with the air: its airspeed is ``s.airspeed_mps`` relative to the moving air."""
         fdm = self.fdm
         values = {
             "ic/lat-geod-deg": s.lat_deg, "ic/long-gc-deg": s.lon_deg,
@@ -163,6 +182,8 @@ class Airframe:
             values["ic/alpha-deg"] = alpha_deg
         for key, value in values.items():
             fdm[key] = value
+        if wind_mps != (0.0, 0.0):
+            _moving_with_the_air(fdm, s, alpha_deg or 0.0, wind_mps)
         if s.bank_deg:
             rate = G * math.tan(math.radians(s.bank_deg)) / s.airspeed_mps      # coordinated turn rate
             phi, theta = math.radians(s.bank_deg), math.radians(s.gamma_deg + (alpha_deg or 0.0))

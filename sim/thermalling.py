@@ -2,8 +2,8 @@
 and leaving on the next leg's course.
 
 On reaching a thermal waypoint the glider circles the thermal's centre at its current height (drifted with the
-wind) at the thermalling bank, until it has gained the planned height or its filtered climb stays weak; it then
-leaves as soon as its course lies along the next leg (or after one more circle).
+wind) at the thermalling bank, until it has gained the planned height — it then leaves at once — or its
+filtered climb stays weak, when it leaves as soon as its course lies along the next leg (or after one circle).
 """
 from __future__ import annotations
 
@@ -78,9 +78,12 @@ class Circling:
         return circle_geometry(here, centre, self.radius)
 
     def update(self, t: float, height: float, climb: float, dt: float, ground: complex) -> str | None:
-        """Feed the climb; the reason to leave once the climb is done *and* the course lies along the next leg
-        (within EXIT_COURSE_DEG, or after one more circle), else None."""
+        """Feed the climb; the reason to leave: at once when the planned gain is made (an extra circle would
+        only add height the plan did not count on), else once the climb is done *and* the course lies along the
+        next leg (within EXIT_COURSE_DEG, or after one more circle); None to keep circling."""
         reason = self.monitor.step(t, height, climb, dt)
+        if reason == "gain":
+            return reason
         if reason and self.leaving is None:
             self.leaving = (reason, t)
         if self.leaving is None:

@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.scenario import THERMAL_DEFAULTS, ScenarioError, Table, load_scenario
+from planner.scenario import ENERGY_MODELS, THERMAL_DEFAULTS, ScenarioError, Table, load_scenario
 from soar.summary import percent_error
 
-SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft"}
+SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft", "energy_model"}
 VARY_KEYS = {"thermal_strength_scale", "thermal_jitter_m", "interest_point_jitter_m", "wind_speed_mps",
              "wind_from_deg", "start_height_offset_m"}
 
@@ -61,6 +61,9 @@ def load_sweep(path: str | Path) -> dict:
     aircraft = sweep.get("aircraft", [None])
     if not isinstance(aircraft, list) or not all(a is None or isinstance(a, str) for a in aircraft):
         raise ScenarioError(path, "sweep.aircraft", aircraft, "must be a list of aircraft names")
+    models = sweep.get("energy_model", [None])
+    if not isinstance(models, list) or not models or not all(m is None or m in ENERGY_MODELS for m in models):
+        raise ScenarioError(path, "sweep.energy_model", models, f"must be a list of {', '.join(ENERGY_MODELS)}")
     samples = t.number("samples", minimum=1)
     if samples != int(samples):
         t.fail("samples", "must be a whole number")
@@ -68,7 +71,7 @@ def load_sweep(path: str | Path) -> dict:
     for key, spec in doc.get("vary", {}).items():
         vary[key] = _distribution(path, key, spec)
     return {"name": t.text("name"), "scenarios": scenarios, "samples": int(samples),
-            "seed": int(t.number("seed", default=0.0)), "aircraft": aircraft, "vary": vary}
+            "seed": int(t.number("seed", default=0.0)), "aircraft": aircraft, "energy_model": models, "vary": vary}
 
 
 def _distribution(path: Path, key: str, spec) -> tuple[str, float, float]:
@@ -96,13 +99,16 @@ def draw(vary: dict, rng: np.random.Generator) -> dict:
     return values
 
 
-def derive(base: dict, values: dict, rng: np.random.Generator, aircraft: str | None, name: str) -> dict:
+def derive(base: dict, values: dict, rng: np.random.Generator, aircraft: str | None, name: str,
+           energy_model: str | None = None) -> dict:
     """A copy of the base scenario document with the drawn variations applied."""
     doc = {k: (dict(v) if isinstance(v, dict) else [dict(x) for x in v] if isinstance(v, list) else v)
            for k, v in base.items()}
     doc["scenario"] = dict(doc.get("scenario", {}), name=name)
     if aircraft:
         doc["scenario"]["aircraft"] = aircraft
+    if energy_model:
+        doc["planner"] = dict(doc.get("planner", {}), energy_model=energy_model)
     for t in doc.get("thermal", []):
         if "thermal_strength_scale" in values:
             key, default, _, _ = THERMAL_DEFAULTS[t.get("model", "allen")]
@@ -138,15 +144,17 @@ def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
         base = tomllib.loads(base_path.read_text(encoding="utf-8"))
         for aircraft in sweep["aircraft"]:
             plane = aircraft or base.get("scenario", {}).get("aircraft", "coopsoar-uav")
-            for sample in range(sweep["samples"]):
-                rng = np.random.default_rng([sweep["seed"], sample])
-                values = draw(sweep["vary"], rng)
-                run_id = f"{sweep['name']}-{base_path.stem}-{plane}-s{sample:03d}-seed{sweep['seed']}"
-                folder = out / run_id
-                folder.mkdir(parents=True, exist_ok=True)
-                path = folder / "scenario.toml"
-                path.write_text(tomli_w.dumps(derive(base, values, rng, aircraft, run_id)), encoding="utf-8")
-                out_tasks.append(Task(run_id, str(path), values, record, str(folder)))
+            for model in sweep["energy_model"]:
+                for sample in range(sweep["samples"]):
+                    rng = np.random.default_rng([sweep["seed"], sample])
+                    values = draw(sweep["vary"], rng)
+                    label = f"-{model}" if model else ""
+                    run_id = f"{sweep['name']}-{base_path.stem}-{plane}{label}-s{sample:03d}-seed{sweep['seed']}"
+                    folder = out / run_id
+                    folder.mkdir(parents=True, exist_ok=True)
+                    path = folder / "scenario.toml"
+                    path.write_text(tomli_w.dumps(derive(base, values, rng, aircraft, run_id, model)), encoding="utf-8")
+                    out_tasks.append(Task(run_id, str(path), values, record, str(folder)))
     return out_tasks
 
 
@@ -172,6 +180,8 @@ def run_task(task: Task) -> list[dict]:
                      "cruise_error_turn_aware_pct": percent_error(g["predicted_cruise_loss_turn_aware_m"],
                                                                   g["air_relative_cruise_loss_m"]),
                      "arrival_height_m": g["final_height_m"],
+                     "energy_model": g["energy_model"],
+                     "predicted_arrival_height_m": g["predicted_arrival_height_m"],
                      "interest_points_reached": len(g["interest_points_reached"]),
                      "interest_points_planned": len(g["interest_points_reached"]) + len(g["interest_points_missed"]),
                      "cross_track_rms_m": g["cross_track_rms_m"], "cross_track_max_m": g["cross_track_max_m"],

@@ -122,7 +122,7 @@ def write_polar(document: dict, path: str | Path) -> Path:
 
 
 def _field(args: argparse.Namespace) -> int:
-    from sim.thermals import ThermalField
+    from planner.air import ThermalField
     from soar.pictures import draw_field
 
     scenario = load_scenario(args.scenario)

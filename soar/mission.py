@@ -6,11 +6,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import planner
+from planner.air import ThermalField
 from planner.planning import require_flyable
 from planner.plans import Plan, read_plan, write_plan
 from planner.scenario import Scenario, load_scenario
 from sim.flight import GliderFlight, fly_plan
-from sim.thermals import ThermalField
 from soar.record import open_recorders
 from soar.summary import mission_summary, write_summary
 from soar.tracks import write_tracks

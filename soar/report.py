@@ -17,14 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.air import ThermalField
 from planner.aircraft import load_polar
 from planner.energy import PlanEnergyModel, TurnAwareModel
 from planner.plans import Plan, read_plan
+from planner.prediction import height_profile
 from planner.routes import GliderRoute
 from planner.scenario import Scenario, load_scenario
 from sim.modes import Mode
 from sim.records import RECORD_FIELDS, cruise_steps, height_budget
-from sim.thermals import ThermalField
 from soar import html as page_html
 from soar.pictures import png_bytes
 from soar.record.check import json_decoder_factory
@@ -94,6 +95,61 @@ def verdict(scenario: Scenario, glider: dict, turn_aware: TurnAwareModel, wind: 
     return text, causes
 
 
+def flown_legs(route: GliderRoute, track: dict, glider: dict) -> list[dict]:
+    """Height at the start and end of each leg as flown (a leg into a thermal ends at its entry, the next starts
+    at its exit), with the leg's time and the lift the air gave on it; legs never reached are left out."""
+    mode, leg, h, t, w = track["mode"], track["leg"], track["height_m"], track["t"], track["updraft_mps"]
+    visits = {v["id"]: v for v in glider["thermals"]}
+    rows, height = [], glider["start_height_m"]
+    for j, planned in enumerate(route.legs):
+        on = (leg == j) & (mode != Mode.THERMAL)
+        if not on.any() or height is None:
+            break
+        later = np.flatnonzero(leg > j)
+        if planned.end_id in visits:
+            end, after = visits[planned.end_id]["entry_height_m"], visits[planned.end_id]["exit_height_m"]
+        elif len(later):
+            end = after = float(h[later[0]])
+        else:
+            end, after = glider["final_height_m"], None
+        steps = on[1:] & on[:-1]
+        rows.append({"start_m": height, "end_m": end, "time_s": float(np.sum(np.diff(t)[steps])),
+                     "lift_m": float(np.sum((0.5 * (w[1:] + w[:-1]) * np.diff(t))[steps]))})
+        height = after
+    return rows
+
+
+def height_rows(route: GliderRoute, track: dict, glider: dict) -> list[dict]:
+    """The per-leg heights table: the plan's prediction (physical model) against the flight."""
+    rows = []
+    for planned, flown, predicted in zip(route.legs, flown_legs(route, track, glider), route.prediction.legs):
+        loss = flown["start_m"] - flown["end_m"]
+        rows.append({"leg": f"{planned.start_id} -> {planned.end_id}", "airspeed": predicted.airspeed_mps,
+                     "pred_time": predicted.time_s, "time": flown["time_s"],
+                     "pred_loss": predicted.height_loss_m, "loss": loss, "diff": predicted.height_loss_m - loss,
+                     "pred_lift": predicted.lift_m, "lift": flown["lift_m"]})
+    return rows
+
+
+def height_verdict(scenario: Scenario, route: GliderRoute, glider: dict, legs: list[dict]) -> tuple[str, dict]:
+    """Did the predicted heights hold, and which leg or climb made the arrival differ most from the plan."""
+    predicted = route.prediction
+    causes = {f"cruise on leg {r['leg']}": r["diff"] for r in legs}
+    for t in glider["thermals"]:
+        expected = predicted.thermal(t["id"]).gain_m if any(p.id == t["id"] for p in predicted.thermals) else 0.0
+        causes[f"climb in {t['id']} (achieved against predicted gain)"] = t["achieved_gain_m"] - expected
+    difference = glider["final_height_m"] - predicted.arrival_height_m
+    causes["where the flight stopped, and the rest"] = difference - sum(causes.values())
+    dominant = max(causes, key=lambda k: abs(causes[k]))
+    margin = glider["final_height_m"] - scenario.planner.reserve_m
+    held = glider["outcome"] == "goal" and margin >= 0
+    text = (f"{'held' if held else 'did NOT hold'}: {glider['outcome']}, arrival {glider['final_height_m']:.1f} m "
+            f"({margin:+.1f} m against the {scenario.planner.reserve_m:.0f} m reserve) where the plan predicted "
+            f"{predicted.arrival_height_m:.1f} m (flown - predicted {difference:+.1f} m); the largest cause is "
+            f"{dominant} ({causes[dominant]:+.1f} m)")
+    return text, causes
+
+
 # --- pictures ------------------------------------------------------------------------------------------
 def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField, reached: set) -> bytes:
     from soar.pictures import plt
@@ -138,6 +194,9 @@ def height_picture(scenario: Scenario, route: GliderRoute, track: dict, turn_awa
     s, turning_loss = turn_aware.route_profile(route)
     gains = np.array([plan.gained_by(x - 1e-6) for x in s])
     fig, ax = plt.subplots(figsize=(9, 4.5))
+    if route.prediction is not None:
+        ax.plot(*height_profile(scenario, route), "-", color="C3", lw=1.2,
+                label="plan (physical model: wind, thermal field, measured polar)")
     ax.plot(s, start - s / plan.glide_ratio + gains, "--", label="thesis model (straight glide at the planned L/D)")
     ax.plot(s, start - turning_loss + gains, "-.", label="turn-aware model (measured polar, bank from curvature)")
     ax.plot(track["s_m"], track["height_m"], "-", lw=1.5, label="flown (JSBSim)")
@@ -160,11 +219,40 @@ LEG_COLUMNS = [("leg", "leg", "{}"), ("straight_m", "VSP straight m", "{:.1f}"),
 THERMAL_COLUMNS = [("id", "thermal", "{}"), ("planned_gain_m", "planned gain m", "{:.1f}"),
                    ("achieved_gain_m", "achieved gain m", "{:.1f}"), ("climb_mps", "climb m/s", "{:.2f}"),
                    ("time_s", "circling s", "{:.1f}"), ("entry_height_m", "entry m", "{:.1f}"),
-                   ("exit_height_m", "exit m", "{:.1f}"), ("left_because", "left because", "{}")]
+                   ("exit_height_m", "exit m", "{:.1f}"), ("left_because", "left because", "{}"),
+                   ("predicted_entry_m", "predicted entry m", "{:.1f}"),
+                   ("predicted_climb_mps", "predicted climb m/s", "{:.2f}"),
+                   ("predicted_time_s", "predicted circling s", "{:.1f}")]
+HEIGHT_COLUMNS = [("leg", "leg", "{}"), ("airspeed", "airspeed m/s", "{:.1f}"), ("pred_time", "predicted s", "{:.0f}"),
+                  ("time", "flown s", "{:.0f}"), ("pred_loss", "predicted loss m", "{:.1f}"),
+                  ("loss", "flown loss m", "{:.1f}"), ("diff", "predicted - flown m", "{:+.1f}"),
+                  ("pred_lift", "predicted lift m", "{:.1f}"), ("lift", "lift met m", "{:.1f}")]
+ARRIVAL_COLUMNS = [("id", "glider", "{}"), ("start", "start m", "{:.1f}"), ("predicted", "predicted arrival m", "{:.1f}"),
+                   ("flown", "flown arrival m", "{:.1f}"), ("difference", "flown - predicted m", "{:+.1f}"),
+                   ("margin", "above the reserve m", "{:+.1f}"), ("outcome", "outcome", "{}"),
+                   ("model", "plan's energy model", "{}")]
 
 
 def _cells(row: dict, columns) -> list[str]:
-    return [fmt.format(row[key]) if row[key] is not None else "-" for key, _, fmt in columns]
+    return [fmt.format(row[key]) if row.get(key) is not None else "-" for key, _, fmt in columns]
+
+
+def _arrival_rows(scenario: Scenario, summary: dict) -> list[dict]:
+    return [{"id": g["id"], "start": g["start_height_m"], "predicted": g["predicted_arrival_height_m"],
+             "flown": g["final_height_m"], "difference": g["final_height_m"] - g["predicted_arrival_height_m"],
+             "margin": g["final_height_m"] - scenario.planner.reserve_m, "outcome": g["outcome"],
+             "model": g.get("energy_model", "thesis")} for g in summary["gliders"]]
+
+
+def _thermal_rows(route: GliderRoute, glider: dict) -> list[dict]:
+    """The flown thermals, with the plan's prediction of each beside it (physical model)."""
+    predicted = {t.id: t for t in route.prediction.thermals} if route.prediction is not None else {}
+    rows = []
+    for t in glider["thermals"]:
+        p = predicted.get(t["id"])
+        rows.append(t | ({"predicted_entry_m": p.entry_height_m, "predicted_climb_mps": p.climb_mps,
+                          "predicted_time_s": p.time_s} if p else {}))
+    return rows
 
 
 def _md_table(rows: list[dict], columns) -> str:
@@ -180,10 +268,13 @@ def _html_table(rows: list[dict], columns) -> str:
 
 def glider_section(scenario, route: GliderRoute, glider, track, turn_aware, wind) -> dict:
     legs = leg_rows(scenario, route, track, turn_aware)
-    text, causes = verdict(scenario, glider, turn_aware, wind)
+    heights = height_rows(route, track, glider) if route.prediction is not None else []
+    text, causes = (height_verdict(scenario, route, glider, heights) if route.prediction is not None
+                    else verdict(scenario, glider, turn_aware, wind))
     air = glider["air_relative_cruise_loss_m"]
     return {
-        "id": glider["id"], "legs": legs, "verdict": text, "causes": causes,
+        "id": glider["id"], "legs": legs, "heights": heights, "verdict": text, "causes": causes,
+        "thermals": _thermal_rows(route, glider),
         "thesis_cruise_err_pct": percent_error(glider["predicted_cruise_loss_thesis_m"], air),
         "turn_aware_cruise_err_pct": percent_error(glider["predicted_cruise_loss_turn_aware_m"], air),
         "height_png": height_picture(scenario, route, track, turn_aware, glider["start_height_m"]),
@@ -252,33 +343,51 @@ def _intro(scenario: Scenario, summary: dict) -> str:
             f"way). Planned glide ratio {scenario.planner.glide_ratio:.1f}, cruise {scenario.planner.cruise_speed_mps:.1f} m/s.")
 
 
+CRUISE_NOTE = ("Cruise losses against the still-air models: air-relative (the flown loss plus the lift met), which "
+               "strips out the lift and sink met and the wind; the arrival heights above are what counts.")
+
+
 def _markdown(scenario: Scenario, summary: dict, sections: list[dict]) -> str:
-    out = [f"# Energy report: {scenario.name}", "", _intro(scenario, summary), "",
-           _md_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), "", "![map](report_map.png)", ""]
+    out = [f"# Energy report: {scenario.name}", "", _intro(scenario, summary), "", "## Arrival heights", "",
+           _md_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS), "", "![map](report_map.png)", "",
+           "## Cruise loss by model", "", CRUISE_NOTE, "", _md_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), ""]
     for g, s in zip(summary["gliders"], sections):
         out += [f"## Glider {g['id']}", "", f"**Verdict:** {s['verdict']}.", "",
                 f"Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % of the flown air-relative cruise loss; "
                 f"thesis model: {s['thesis_cruise_err_pct']:+.1f} %.", "",
-                f"![height](report_height_{g['id']}.png)", "", "### Legs", "", _md_table(s["legs"], LEG_COLUMNS), "",
-                "### Thermals", "", _md_table(g["thermals"], THERMAL_COLUMNS) if g["thermals"] else "none", "",
-                "### Causes of the difference from the thesis prediction (m of height)", "",
+                f"![height](report_height_{g['id']}.png)", ""]
+        if s["heights"]:
+            out += ["### Heights by leg (the plan's physical model against the flight)", "",
+                    _md_table(s["heights"], HEIGHT_COLUMNS), ""]
+        out += ["### Legs (cruise models, air-relative)", "", _md_table(s["legs"], LEG_COLUMNS), "",
+                "### Thermals", "", _md_table(s["thermals"], THERMAL_COLUMNS) if s["thermals"] else "none", "",
+                f"### Causes of the difference from the {_reference(s)} (m of height)", "",
                 "\n".join(f"- {k}: {v:+.1f}" for k, v in s["causes"].items()), ""]
     return "\n".join(out)
+
+
+def _reference(section: dict) -> str:
+    return "plan's predicted arrival" if section["heights"] else "thesis prediction"
 
 
 def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dict) -> str:
     def img(name):
         return page_html.image(name, pictures[name])
 
-    parts = [f"<p>{html.escape(_intro(scenario, summary))}</p>",
-             _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), img("report_map.png")]
+    parts = [f"<p>{html.escape(_intro(scenario, summary))}</p>", "<h2>Arrival heights</h2>",
+             _html_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS), img("report_map.png"),
+             "<h2>Cruise loss by model</h2>", f"<p>{html.escape(CRUISE_NOTE)}</p>",
+             _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS)]
     for g, s in zip(summary["gliders"], sections):
         causes = "".join(f"<li>{html.escape(k)}: {v:+.1f}</li>" for k, v in s["causes"].items())
         parts += [f"<h2>Glider {html.escape(g['id'])}</h2>",
                   f"<p><b>Verdict:</b> {html.escape(s['verdict'])}.</p>",
                   f"<p>Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % of the flown air-relative cruise "
-                  f"loss; thesis model: {s['thesis_cruise_err_pct']:+.1f} %.</p>",
-                  img(f"report_height_{g['id']}.png"), "<h3>Legs</h3>", _html_table(s["legs"], LEG_COLUMNS),
-                  "<h3>Thermals</h3>", _html_table(g["thermals"], THERMAL_COLUMNS) if g["thermals"] else "<p>none</p>",
-                  "<h3>Causes of the difference from the thesis prediction (m of height)</h3>", f"<ul>{causes}</ul>"]
+                  f"loss; thesis model: {s['thesis_cruise_err_pct']:+.1f} %.</p>", img(f"report_height_{g['id']}.png")]
+        if s["heights"]:
+            parts += ["<h3>Heights by leg (the plan's physical model against the flight)</h3>",
+                      _html_table(s["heights"], HEIGHT_COLUMNS)]
+        parts += ["<h3>Legs (cruise models, air-relative)</h3>", _html_table(s["legs"], LEG_COLUMNS),
+                  "<h3>Thermals</h3>", _html_table(s["thermals"], THERMAL_COLUMNS) if s["thermals"] else "<p>none</p>",
+                  f"<h3>Causes of the difference from the {_reference(s)} (m of height)</h3>", f"<ul>{causes}</ul>"]
     return page_html.page(f"Energy report: {scenario.name}", parts)

@@ -10,6 +10,7 @@ import numpy as np
 from planner.aircraft import load_polar
 from planner.energy import PlanEnergyModel, TurnAwareModel
 from planner.plans import GliderVisits, Plan, finite_or_null
+from planner.prediction import height_profile, predicted_arrival_height
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
 from sim.flight import GliderFlight
@@ -37,6 +38,10 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
     cruise = r["mode"] == Mode.CRUISE
     cross = r["cross_track_m"][cruise]
     planned_ips = [i for i in visits.sequence if i in {p.id for p in scenario.interest_points}]
+    airspeeds = np.array([leg.airspeed_mps or scenario.planner.cruise_speed_mps for leg in route.legs])
+    planned_airspeed = airspeeds[r["leg"].astype(int)] if len(r["t"]) else np.zeros(0)
+    profile_s, profile_h = height_profile(scenario, route)
+    progress = r["s_m"][np.isfinite(r["s_m"])]
     reached = [e["id"] for e in flight.events if e["type"] == "interest_point_passed"]
     return {
         "id": flight.id,
@@ -46,6 +51,9 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
         "flown_distance_m": flight.flown_distance_m,
         "start_height_m": flight.start_height_m,
         "final_height_m": flight.final_height_m,
+        "predicted_arrival_height_m": predicted_arrival_height(scenario, route),
+        "predicted_height_at_end_m": float(np.interp(progress[-1], profile_s, profile_h)) if len(progress) else None,
+        "energy_model": scenario.planner.energy_model,
         "predicted_height_loss_m": plan_model.predicted_loss,
         "predicted_height_loss_turn_aware_m": turn_aware_cruise - planned_gains,
         "flown_height_loss_m": flight.start_height_m - flight.final_height_m,
@@ -62,7 +70,7 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
         "cross_track_rms_m": float(np.sqrt(np.mean(cross ** 2))) if len(cross) else 0.0,
         "cross_track_max_m": float(np.max(np.abs(cross))) if len(cross) else 0.0,
         "rejoin_max_m": flight.rejoin_max_m,
-        "airspeed_error_max_mps": float(np.max(np.abs(r["airspeed_mps"][cruise] - scenario.planner.cruise_speed_mps)))
+        "airspeed_error_max_mps": float(np.max(np.abs(r["airspeed_mps"] - planned_airspeed)[cruise]))
         if cruise.any() else 0.0,
         "sideslip_max_deg": float(np.degrees(np.max(np.abs(r["sideslip_rad"])))) if len(r["t"]) else 0.0,
         "sim_time_s": float(r["t"][-1]) if len(r["t"]) else 0.0,

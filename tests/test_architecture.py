@@ -59,7 +59,7 @@ def test_soar_plan_leaves_jsbsim_out(tmp_path):
 def test_sim_exports_its_flight_entry_point():
     import sim
 
-    assert sim.fly_plan.__module__ == "sim.flight" and sim.ThermalField.__module__ == "sim.thermals"
+    assert sim.fly_plan.__module__ == "sim.flight" and sim.GliderFlight.__module__ == "sim.flight"
 
 
 def test_plan_json_round_trips_into_the_same_types(tmp_path):

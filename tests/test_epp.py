@@ -129,7 +129,7 @@ def test_infeasible_route_exits_3_and_still_writes_the_plan(tmp_path, capsys):
 
 
 def _turn_aware(path: Path, tmp_path: Path) -> Path:
-    text = path.read_text().replace("[planner]", '[planner]\nenergy_model = "turn-aware"', 1)
+    text = path.read_text().replace('energy_model = "thesis"', 'energy_model = "turn-aware"', 1)
     out = tmp_path / f"{path.stem}-turn-aware.toml"
     out.write_text(text)
     return out

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from planner.air import ThermalField, allen_profile
 from planner.scenario import ScenarioError, Thermal, wind_vector
-from sim.thermals import ThermalField, allen_profile
 from soar.cli import main
 
 ZI = 1200.0

@@ -58,11 +58,12 @@ class VspProblem:
         )
 
     def min_separation(self, glider: int, waypoints) -> float:
-        """E_min of eq. 2.4.6: the least distance between any two of these waypoints, the start and the goal."""
+        """E_min of eq. 2.4.6: the least cost between any two of these waypoints, the start and the goal (in
+        either direction: costs in wind are not symmetric)."""
         waypoints = list(waypoints)
         values = [self.start_goal[glider]]
         values += [self.from_start[glider, j] for j in waypoints] + [self.to_goal[glider, j] for j in waypoints]
-        values += [self.dist[a, b] for a, b in itertools.combinations(waypoints, 2)]
+        values += [min(self.dist[a, b], self.dist[b, a]) for a, b in itertools.combinations(waypoints, 2)]
         return float(min(values))
 
     def route_length(self, glider: int, sequence: tuple[int, ...]) -> float | None:

@@ -1,4 +1,5 @@
-"""Thermal updraft field: Allen's model (NASA/TM-2006-214382), a Gaussian model (ArduPilot SITL style), drift
+"""The air the gliders fly through — the same model for the planner's predictions and for the simulator's
+physics. Thermal updraft field: Allen's model (NASA/TM-2006-214382), a Gaussian model (ArduPilot SITL style), drift
 with a uniform wind and an environmental sink.
 
 Allen 2006, with zbar = z / zi:

@@ -1,0 +1,51 @@
+"""An aircraft's glide performance from its measured polar (``aircraft/<name>/polar.toml``): sink rate at any
+airspeed and bank, and the speed to fly for the best glide over the ground in a wind.
+
+sink(V, phi) = straight sink measured at V (interpolated in the polar's straight table)
+               x the parabolic polar's turn factor 1 + c kappa^2 (``turn_sink_coefficient``)
+               x the turn table's correction at phi,
+where the correction is the ratio of measured to so-predicted sink at each bank of the turn table, interpolated
+in bank (1.00 for our model, up to 1.16 for sgs126 at 45 deg, which holds opposite aileron and some slip).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from planner.flight_mechanics import G, turn_sink_coefficient
+
+SPEED_SAMPLES = 241        # airspeeds tried across the straight table for the speed to fly
+
+
+class GlidePolar:
+    def __init__(self, polar: dict):
+        self.polar = polar
+        self.table_speeds = np.array([p["speed_mps"] for p in polar["straight"]])
+        self.table_sinks = np.array([p["sink_mps"] for p in polar["straight"]])
+        self.best_glide_speed_mps = float(polar["best_glide_speed_mps"])
+        banks, ratios = [0.0], [1.0]
+        for turn in polar["turn"]:
+            bank = np.radians(turn["bank_deg"])
+            banks.append(bank)
+            ratios.append(turn["sink_mps"] / self.uncorrected_sink(turn["speed_mps"], bank))
+        self.turn_banks, self.turn_ratios = np.array(banks), np.array(ratios)
+        self._speeds = np.linspace(self.table_speeds[0], self.table_speeds[-1], SPEED_SAMPLES)
+        self._straight = np.interp(self._speeds, self.table_speeds, self.table_sinks)
+
+    def uncorrected_sink(self, speed: float, bank_rad):
+        straight = np.interp(speed, self.table_speeds, self.table_sinks)
+        curvature = G * np.tan(bank_rad) / speed ** 2
+        return straight * (1.0 + turn_sink_coefficient(self.polar, speed) * curvature ** 2)
+
+    def sink(self, speed: float, bank_rad):
+        """Sink rate (m/s, positive down) at this true airspeed and bank (vectorised over bank)."""
+        correction = np.interp(np.abs(bank_rad), self.turn_banks, self.turn_ratios)
+        return self.uncorrected_sink(speed, bank_rad) * correction
+
+    def speed_to_fly(self, tailwind_mps: float, crosswind_mps: float = 0.0) -> float:
+        """The airspeed of the best glide over the ground along a track with this wind (MacCready with zero
+        expected climb, as ArduPilot's SpeedToFly: faster into a headwind, slower downwind): the V of the
+        straight table's range that maximises ground speed / sink, the ground speed from the wind triangle."""
+        across = min(abs(crosswind_mps), 0.999 * float(self._speeds[-1]))
+        ground = tailwind_mps + np.sqrt(np.maximum(self._speeds ** 2 - across ** 2, 0.0))
+        ratio = np.where(ground > 0, ground / self._straight, -np.inf)
+        return float(self._speeds[int(np.argmax(ratio))])
