@@ -43,6 +43,8 @@ def scenario_text(layout: str, model: str, wind: tuple[float, float], w_star: fl
 
     doc = tomllib.loads((ROOT / "runs" / "thesis" / f"{layout}.toml").read_text())
     doc["planner"]["energy_model"] = model
+    if model == "physical":                 # each leg at its speed to fly, not the thesis's fixed 12 m/s
+        doc["planner"].pop("cruise_speed_mps")
     doc["environment"] = {"wind": {"from_deg": wind[1], "speed_mps": wind[0]}}
     for t in doc["thermal"]:
         t["w_star_mps"] = w_star

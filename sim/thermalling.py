@@ -2,8 +2,8 @@
 and leaving on the next leg's course.
 
 On reaching a thermal waypoint the glider circles the thermal's centre at its current height (drifted with the
-wind) at the thermalling bank, until it has gained the planned height — it then leaves at once — or its
-filtered climb stays weak, when it leaves as soon as its course lies along the next leg (or after one circle).
+wind) at the thermalling bank until it has gained the planned height (it leaves on the next leg's course at the
+pass nearest to that height) or its filtered climb stays weak (it leaves at the next pass of that course).
 """
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ from planner.flight_mechanics import circling_radius
 from sim.guidance import circle_geometry
 from sim.params import ThermalGains
 
-EXIT_COURSE_DEG = 10.0
+EXIT_COURSE_DEG = 10.0          # a weak or timed-out climb is left within this of the next leg's course
+GAIN_WINDOW_DEG = 60.0          # a climb with its gain is left within this of it (a small turn onto the leg)
 
 
 @dataclass
@@ -78,15 +79,31 @@ class Circling:
         return circle_geometry(here, centre, self.radius)
 
     def update(self, t: float, height: float, climb: float, dt: float, ground: complex) -> str | None:
-        """Feed the climb; the reason to leave: at once when the planned gain is made (an extra circle would
-        only add height the plan did not count on), else once the climb is done *and* the course lies along the
-        next leg (within EXIT_COURSE_DEG, or after one more circle); None to keep circling."""
+        """Feed the climb; the reason to leave, or None to keep circling.
+
+        The glider leaves roughly on the next leg's course: turning onto it from anywhere on the circle would
+        take it back through the core and give lift the plan did not count on. With the planned gain it leaves
+        within GAIN_WINDOW_DEG of that course, which it passes through once a circle: as soon as the gain is
+        made inside the window, else at the window's end when the gain still missing is at most half of what
+        the rest of the circle would add (so the achieved gain is within a third of a circle's climb of the
+        planned, and unbiased). A weak or timed-out climb is left within EXIT_COURSE_DEG of the course, or after
+        one more circle if the course never lines up."""
         reason = self.monitor.step(t, height, climb, dt)
+        course = math.degrees(cmath.phase(ground / self.exit_tangent))      # rises through 0 as the glider turns
+        missing = self.visit.planned_gain_m - (height - self.visit.entry_height_m)
+        if abs(course) < GAIN_WINDOW_DEG and (missing <= 0.0 or self._window_closing(course, dt, missing)):
+            return "gain"
         if reason == "gain":
-            return reason
+            return None
         if reason and self.leaving is None:
             self.leaving = (reason, t)
         if self.leaving is None:
             return None
-        aligned = abs(cmath.phase(ground / self.exit_tangent)) < math.radians(EXIT_COURSE_DEG)
+        aligned = abs(course) < EXIT_COURSE_DEG
         return self.leaving[0] if aligned or t - self.leaving[1] > 1.5 * self.one_circle_s else None
+
+    def _window_closing(self, course_deg: float, dt: float, missing: float) -> bool:
+        """At the window's last step, is the gain still missing at most half the climb until the next window?"""
+        turn_deg = 360.0 * dt / self.one_circle_s
+        until_next = (1.0 - 2.0 * GAIN_WINDOW_DEG / 360.0) * self.one_circle_s
+        return course_deg > GAIN_WINDOW_DEG - 2.0 * turn_deg and missing <= max(self.monitor.climb, 0.0) * until_next / 2

@@ -98,12 +98,12 @@ def write_summary(summary: dict, path: str | Path) -> Path:
 
 
 def summary_table(summary: dict) -> list[str]:
-    lines = [f"{'glider':>8} {'outcome':>11} {'planned m':>10} {'flown m':>9} {'pred. loss':>10} {'flown loss':>10} "
+    lines = [f"{'glider':>8} {'outcome':>11} {'planned m':>10} {'flown m':>9} {'pred. arr.':>10} {'arrival':>8} "
              f"{'IPs':>5} {'xtrack rms/max':>15} {'sim s':>7} {'wall s':>7}"]
     for g in summary["gliders"]:
-        ips = f"{len(g['interest_points_reached'])}/{len(g['interest_points_reached']) + len(g['interest_points_missed'])}"
+        reached, missed = len(g["interest_points_reached"]), len(g["interest_points_missed"])
         lines.append(f"{g['id']:>8} {g['outcome']:>11} {g['planned_arc_m']:10.1f} {g['flown_distance_m']:9.1f} "
-                     f"{g['predicted_height_loss_m']:10.1f} {g['flown_height_loss_m']:10.1f} {ips:>5} "
+                     f"{g['predicted_arrival_height_m']:10.1f} {g['final_height_m']:8.1f} {f'{reached}/{reached + missed}':>5} "
                      f"{g['cross_track_rms_m']:7.2f}/{g['cross_track_max_m']:<7.2f} {g['sim_time_s']:7.1f} "
                      f"{g['wall_time_s']:7.2f}")
         if g["outcome"] != "goal":

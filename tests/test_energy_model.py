@@ -1,0 +1,145 @@
+"""The physical energy model: its parts against the physics they stand for, and its predictions against real
+JSBSim flights in still air and in wind."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+import planner
+from planner.aircraft import load_polar
+from planner.glide import GlidePolar
+from planner.prediction import Forecast, Track
+from planner.scenario import wind_vector
+from soar.cli import main
+
+RUNS = Path(__file__).resolve().parent.parent / "runs"
+
+
+def physical(name: str, wind: tuple[float, float] = (0.0, 0.0), speed_to_fly: bool = True) -> planner.Scenario:
+    """A runs/ scenario under the physical model, in a wind (from compass degrees, speed)."""
+    scenario = planner.load_scenario(RUNS / name)
+    settings = dataclasses.replace(scenario.planner, energy_model="physical", speed_to_fly=speed_to_fly,
+                                   cruise_speed_mps=load_polar(scenario.aircraft)["best_glide_speed_mps"])
+    env = dataclasses.replace(scenario.environment, wind_mps=wind_vector(*wind))
+    return dataclasses.replace(scenario, planner=settings, environment=env)
+
+
+def test_speed_to_fly_is_faster_into_a_headwind_and_slower_downwind():
+    polar = GlidePolar(load_polar("coopsoar-uav"))
+    still, into, down = polar.speed_to_fly(0.0), polar.speed_to_fly(-5.0), polar.speed_to_fly(5.0)
+    assert still == pytest.approx(polar.best_glide_speed_mps, abs=0.1)
+    assert into > still + 1.0 and down < still
+
+
+def test_a_straight_glide_in_still_air_loses_distance_over_the_polars_glide_ratio():
+    forecast = Forecast(physical("checks/short_of_energy.toml"))
+    forecast.air.thermals.clear()
+    polar = forecast.polar
+    speed = polar.best_glide_speed_mps
+    _, leg = forecast.fly(Track.straight(0j, 3000 + 0j), 400.0, speed)
+    assert leg.height_loss_m == pytest.approx(3000.0 * float(polar.sink(speed, 0.0)) / speed, rel=1e-9)
+    assert leg.time_s == pytest.approx(3000.0 / speed)
+
+
+def test_wind_makes_a_leg_and_its_reverse_cost_differently():
+    scenario = physical("checks/short_of_energy.toml", wind=(90.0, 5.0))       # from the east
+    forecast = Forecast(scenario)
+    forecast.air.thermals.clear()
+    east = lambda a, b: forecast.fly(Track.straight(a, b), 400.0, forecast.airspeed(a, b))[1]  # noqa: E731
+    into, back = east(0j, 3000 + 0j), east(3000 + 0j, 0j)
+    assert into.height_loss_m > 1.5 * back.height_loss_m and into.airspeed_mps > back.airspeed_mps
+    assert into.time_s == pytest.approx(3000.0 / (into.airspeed_mps - 5.0), rel=1e-9)
+
+
+def test_a_climb_is_capped_by_the_ceiling_and_needs_a_minimum_climb():
+    scenario = physical("checks/one_thermal.toml")
+    thermal = scenario.thermals[0]
+    forecast = Forecast(scenario)
+    full = forecast.climb(thermal.id, 150.0)
+    assert full.gain_m == pytest.approx(thermal.gain_m) and full.climb_mps > 0.5
+    capped = Forecast(dataclasses.replace(scenario, planner=dataclasses.replace(scenario.planner, ceiling_m=200.0)))
+    assert capped.climb(thermal.id, 150.0).gain_m == pytest.approx(50.0, abs=CLIMB_TOLERANCE)
+    weak = Forecast(dataclasses.replace(scenario, planner=dataclasses.replace(scenario.planner, min_climb_mps=5.0)))
+    none = weak.climb(thermal.id, 150.0)
+    assert none.gain_m == 0.0 and none.time_s == 0.0
+
+
+CLIMB_TOLERANCE = 2.0          # the climb is integrated over height steps of this size
+
+
+def test_a_thermal_drifts_downwind_so_the_climb_ends_downwind_of_where_it_began():
+    scenario = physical("checks/one_thermal.toml", wind=(270.0, 4.0))          # from the west: drift east
+    forecast = Forecast(scenario)
+    thermal = scenario.thermals[0]
+    climb = forecast.climb(thermal.id, 150.0)
+    entry = forecast.centre(thermal.id, 150.0)
+    assert climb.exit_at[0] - entry.real == pytest.approx(4.0 * climb.gain_m / thermal.rise_rate_mps, rel=1e-9)
+
+
+def test_plan_json_carries_the_predictions_and_reads_them_back(tmp_path):
+    scenario = physical("demo.toml")
+    plan = planner.plan(scenario)
+    path = planner.write_plan(plan, tmp_path / "plan.json")
+    document = json.loads(path.read_text())
+    glider = document["epp"]["gliders"][0]
+    assert {"predicted_arrival_height_m", "predicted_time_s"} <= set(glider)
+    assert {"predicted_height_loss_m", "airspeed_mps", "time_s"} <= set(glider["legs"][0])
+    assert {"predicted_climb_mps", "predicted_gain_m", "predicted_time_s", "exit_at"} <= set(glider["thermals"][0])
+    assert document["vsp"]["cost_unit"] == "height"
+    assert planner.read_plan(path) == plan
+
+
+def test_a_layout_that_cannot_be_flown_in_a_headwind_visits_fewer_points_or_none():
+    still = planner.plan(physical("thesis/s1.toml"), vsp_only=True)
+    windy = planner.plan(physical("thesis/s1.toml", wind=(90.0, 4.0)), vsp_only=True)     # goals lie east
+    assert len(windy.visits.unvisited) > len(still.visits.unvisited)
+    with pytest.raises(planner.InfeasibleScenario, match="cannot reach the goal"):
+        planner.plan(physical("thesis/s1.toml", wind=(90.0, 6.0)), vsp_only=True)
+
+
+def test_an_upwind_goal_out_of_reach_is_infeasible(tmp_path, capsys):
+    text = (RUNS / "checks" / "short_of_energy.toml").read_text()
+    path = tmp_path / "upwind.toml"
+    path.write_text(text + "\n[environment]\nwind = { from_deg = 90.0, speed_mps = 9.0 }\n")
+    assert main(["plan", str(path), "-o", str(tmp_path / "plan.json")]) == 3
+    assert "cannot reach the goal" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def flights(tmp_path_factory):
+    """The demo in still air, and s1 in 4 m/s of wind from the east, under the physical model, in JSBSim."""
+    import tomllib
+
+    import tomli_w
+
+    out = {}
+    folder = tmp_path_factory.mktemp("energy")
+    for name, source, wind in (("still", "demo.toml", None), ("windy", "thesis/s1.toml", (90.0, 4.0))):
+        doc = tomllib.loads((RUNS / source).read_text())
+        doc["planner"]["energy_model"] = "physical"
+        doc["planner"].pop("cruise_speed_mps")
+        if wind:
+            doc["environment"] = {"wind": {"from_deg": wind[0], "speed_mps": wind[1]}}
+        path = folder / f"{name}.toml"
+        path.write_text(tomli_w.dumps(doc))
+        assert main(["fly", str(path), "-o", str(folder / name), "--rerun", "off"]) == 0
+        out[name] = json.loads((folder / name / "summary.json").read_text())
+    return out
+
+
+@pytest.mark.parametrize("case, tolerance", [("still", 5.0), ("windy", 10.0)])
+def test_predicted_arrival_heights_hold_in_the_flight(flights, case, tolerance):
+    for g in flights[case]["gliders"]:
+        assert g["outcome"] == "goal"
+        assert abs(g["predicted_arrival_height_m"] - g["final_height_m"]) <= tolerance, g["id"]
+        assert all(t["left_because"] == "gain" for t in g["thermals"])
+        assert all(math.isclose(t["achieved_gain_m"], t["planned_gain_m"], abs_tol=1.0) for t in g["thermals"])
+
+
+def test_each_leg_is_flown_at_its_planned_airspeed(flights):
+    for g in flights["windy"]["gliders"]:
+        assert g["airspeed_error_max_mps"] < 1.5
