@@ -6,6 +6,7 @@ The planner reads the polar as plain data: it never imports the simulator that m
 """
 from __future__ import annotations
 
+import math
 import tomllib
 from importlib.resources import files
 from pathlib import Path
@@ -31,6 +32,61 @@ def polar_defaults(aircraft: str) -> dict[str, float]:
             "bank_limit_deg": polar["bank_limit_deg"]}
 
 
+class PolarError(ValueError):
+    """A polar.toml that cannot be used; the message is one line naming the file, the entry and the value."""
+
+
+#: The numbers of a polar every reader needs, and their physical ranges (m/s, L/D, deg).
+POLAR_RANGES = {"best_glide_speed_mps": (1.0, 100.0), "best_glide_ratio": (1.0, 80.0),
+                "min_sink_speed_mps": (1.0, 100.0), "min_sink_mps": (0.01, 10.0), "bank_limit_deg": (1.0, 75.0),
+                "cd0": (1e-4, 1.0), "k": (1e-4, 10.0)}
+POLAR_TABLES = {"straight": ("speed_mps", "sink_mps"), "turn": ("bank_deg", "speed_mps", "sink_mps")}
+
+
 def load_polar(aircraft: str) -> dict:
-    """The measured polar of an aircraft (raises FileNotFoundError when it has none)."""
-    return tomllib.loads(polar_file(aircraft).read_text(encoding="utf-8"))
+    """The measured polar of an aircraft (raises FileNotFoundError when it has none, PolarError when it is
+    malformed)."""
+    return dict(_load_polar(str(polar_file(aircraft))))
+
+
+def _load_polar(path: str) -> dict:
+    try:
+        text = Path(path).read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise PolarError(f"{path}: not UTF-8 text") from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise PolarError(f"{path}: not valid TOML ({' '.join(str(exc).split())})") from None
+    check_polar(doc, path)
+    return doc
+
+
+def _finite(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_polar(doc: dict, path: str) -> None:
+    """Raise PolarError unless the polar has every number the planner and the report read, within range."""
+    for key, (lo, hi) in POLAR_RANGES.items():
+        value = doc.get(key)
+        if not _finite(value) or not lo <= value <= hi:
+            raise PolarError(f"{path}: {key} = {value!r}: must be a number within [{lo:g}, {hi:g}] "
+                             "(re-measure with soar polar)")
+    for table, keys in POLAR_TABLES.items():
+        rows = doc.get(table)
+        if not isinstance(rows, list) or not rows or not all(isinstance(r, dict) for r in rows):
+            raise PolarError(f"{path}: {table} = {rows!r:.80}: must be a non-empty array of tables [[{table}]]")
+        for k, row in enumerate(rows):
+            for key in keys:
+                if not _finite(row.get(key)) or row[key] <= 0:
+                    raise PolarError(f"{path}: {table}[{k}].{key} = {row.get(key)!r}: must be a finite number > 0")
+    speeds = [r["speed_mps"] for r in doc["straight"]]
+    if speeds != sorted(speeds):
+        raise PolarError(f"{path}: straight.speed_mps = {speeds!r:.80}: must increase")
+
+
+def polar_speed_range(aircraft: str) -> tuple[float, float]:
+    """The lowest and highest straight-flight speed measured in the aircraft's polar, m/s."""
+    speeds = [r["speed_mps"] for r in load_polar(aircraft)["straight"]]
+    return min(speeds), max(speeds)

@@ -12,6 +12,7 @@ thermal field from it rather than from the file.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,12 +43,82 @@ SCHEMA: dict[str, set[str]] = {
 }
 
 
+@dataclass(frozen=True)
+class Limit:
+    """A physical range: low..high in ``unit``, each end open or closed, and why it is there."""
+
+    low: float
+    high: float
+    unit: str
+    why: str
+    low_open: bool = True
+    high_open: bool = False
+
+    def holds(self, value: float) -> bool:
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return above and below
+
+    def text(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}{')' if self.high_open else ']'}{unit}"
+
+
+CEILING_M = 6000.0        # every height below this: thermals top out near 5 km, and the planner has no oxygen
+#: The local frame's validated range: every point within +-COORDINATE_RANGE_M of the origin in x and y. The flight
+#: harness's fast geodesy (sim.geodesy) is a cubic fitted over +-20 km (FIT_RANGE_M); the 5 km between leaves room
+#: for the routes' loops, the circling and an overshoot past the goal. The origin must stay within +-80 deg latitude
+#: (near the poles the east-north frame and the fit degenerate).
+COORDINATE_RANGE_M = 15_000.0
+MIN_SEPARATION_M = 1.0     # a glider's goal this far from its start at least (a route of zero length has no shape)
+ORIGIN_LAT_LIMIT_DEG = 80.0
+#: File-name safe names (the scenario's, every id, the aircraft's): letters, digits, '.', '_', '-', no leading dot.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")
+NAME_RULE = "must be 1-64 of A-Z a-z 0-9 . _ - (no leading dot): it names files and folders"
+
+#: Physical range of every number of a scenario, in one place ("table.key"; the checks are in check_limits).
+LIMITS: dict[str, Limit] = {
+    "planner.glide_ratio": Limit(1.0, 80.0, "", "the best sailplanes reach ~70; at 1 a glider is a brick"),
+    "planner.reserve_m": Limit(0.0, CEILING_M, "m", "below the ceiling", low_open=False, high_open=True),
+    "planner.bank_limit_deg": Limit(0.0, 75.0, "deg", "the curvature bound g tan(bank)/V^2 blows up at 90 deg; "
+                                    "75 deg is already 3.9 g"),
+    "planner.cruise_speed_mps": Limit(3.0, 80.0, "m/s", "without a measured polar (with one: the polar's measured "
+                                      "straight-flight speed range)"),
+    "glider.altitude_m": Limit(0.0, CEILING_M, "m", "start height above ground, below the ceiling"),
+    "glider.energy_m": Limit(0.0, math.nan, "m", "at most glide_ratio x ceiling of range", low_open=False),
+    "glider.heading_deg": Limit(-360.0, 360.0, "deg", "a compass direction", low_open=False),
+    "glider.goal_heading_deg": Limit(-360.0, 360.0, "deg", "a compass direction", low_open=False),
+    "thermal.gain_m": Limit(0.0, CEILING_M, "m", "a climb below the ceiling", low_open=False, high_open=True),
+    "thermal.energy_m": Limit(0.0, math.nan, "m", "at most glide_ratio x ceiling of range", low_open=False),
+    "thermal.w_star_mps": Limit(0.0, 10.0, "m/s", "Allen's convective velocity: 1-4 m/s on real days"),
+    "thermal.peak_mps": Limit(0.0, 15.0, "m/s", "the strongest thermals rise ~10 m/s"),
+    "thermal.zi_m": Limit(0.0, CEILING_M, "m", "mixing-layer depth (thermal top), below the ceiling"),
+    "thermal.radius_m": Limit(0.0, 2000.0, "m", "thermal cores are 30-300 m"),
+    "environment.sink_mps": Limit(0.0, 5.0, "m/s", "uniform sink; more and no glider stays up", low_open=False),
+    "environment.area_m2": Limit(0.0, (4 * COORDINATE_RANGE_M) ** 2, "m2", "within the local frame"),
+    "environment.wind.speed_mps": Limit(0.0, 30.0, "m/s", "beyond a glider's speed", low_open=False),
+    "environment.wind.from_deg": Limit(-360.0, 360.0, "deg", "a compass direction", low_open=False),
+    "coordinate": Limit(-COORDINATE_RANGE_M, COORDINATE_RANGE_M, "m", "the local frame's validated range",
+                        low_open=False),
+    "scenario.origin.lat": Limit(-ORIGIN_LAT_LIMIT_DEG, ORIGIN_LAT_LIMIT_DEG, "deg", "the local frame holds there",
+                                 low_open=False),
+}
+
+
+def _printable(text: str) -> str:
+    return text if text.isprintable() else repr(text)
+
+
 class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message is one line naming file, field and value."""
 
     def __init__(self, path: str | Path, field_name: str, value: Any, reason: str):
         self.path, self.field, self.value, self.reason = str(path), field_name, value, reason
-        super().__init__(f"{self.path}: {field_name} = {value!r}: {reason}")
+        shown = repr(value)
+        if len(shown) > 200:
+            shown = shown[:200] + "..."
+        super().__init__(f"{_printable(self.path)}: {_printable(str(field_name))} = {shown}: "
+                         f"{' '.join(str(reason).split())}")
 
 
 Point = tuple[float, float]
@@ -351,8 +422,109 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
         t = Table(path, f"thermal[{i}]", raw, "thermal")
         thermals.append(_thermal(t, _unique_id(path, t, seen), settings))
     points = [t.at for t in thermals] + [g.start for g in gliders] + [g.goal for g in gliders]
-    return Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings, aircraft, str(path),
-                    _origin(path, head), _environment(path, doc, points))
+    scenario = Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings, aircraft,
+                        str(path), _origin(path, head), _environment(path, doc, points))
+    check_limits(path, doc, scenario)
+    return scenario
+
+
+# --- physical ranges (LIMITS) -------------------------------------------------------------------------------
+def _within(t: Table, key: str, value: float | None, limit: Limit, high: float | None = None) -> None:
+    if value is None:
+        return
+    limit = limit if high is None else Limit(limit.low, high, limit.unit, limit.why, limit.low_open, limit.high_open)
+    if not limit.holds(value):
+        t.fail(key, f"must be within {limit.text()} ({limit.why})")
+
+
+def _name(t: Table, key: str, value: str) -> None:
+    if not NAME_PATTERN.fullmatch(value):
+        t.fail(key, NAME_RULE)
+
+
+def _coordinates(t: Table, key: str) -> None:
+    limit = LIMITS["coordinate"]
+    if not all(limit.holds(v) for v in t.data[key]):
+        t.fail(key, f"must be within {limit.text()} of the origin in x and y ({limit.why})")
+
+
+def _speed_range(aircraft: str) -> tuple[float, float] | None:
+    """The straight-flight speed range measured in the aircraft's polar (None without a polar)."""
+    from planner.aircraft import polar_file, polar_speed_range
+
+    return polar_speed_range(aircraft) if polar_file(aircraft).exists() else None
+
+
+def check_limits(path: Path, doc: dict, scenario: Scenario) -> None:
+    """Every value of a parsed scenario within its physical range (:data:`LIMITS`), every name file-name safe
+    (raises ScenarioError naming file, field and value)."""
+    head = Table(path, "scenario", doc["scenario"], "scenario")
+    _name(head, "name", scenario.name)
+    if head.has("aircraft"):
+        _name(head, "aircraft", scenario.aircraft)
+    if scenario.origin is not None:
+        _within(Table(path, "scenario.origin", head.data["origin"], "origin"), "lat", scenario.origin[0],
+                LIMITS["scenario.origin.lat"])
+    s = scenario.planner
+    t = Table(path, "planner", doc.get("planner", {}), "planner")
+    for key in ("glide_ratio", "reserve_m", "bank_limit_deg"):
+        _within(t, key, getattr(s, key), LIMITS[f"planner.{key}"])
+    speeds = _speed_range(scenario.aircraft)
+    if speeds is None:
+        _within(t, "cruise_speed_mps", s.cruise_speed_mps, LIMITS["planner.cruise_speed_mps"])
+    elif not speeds[0] - 1e-9 <= s.cruise_speed_mps <= speeds[1] + 1e-9:
+        t.fail("cruise_speed_mps", f"must be within the measured straight-flight range [{speeds[0]:.2f}, "
+                                   f"{speeds[1]:.2f}] m/s of {scenario.aircraft}'s polar")
+    energy_high = s.glide_ratio * CEILING_M
+    for i, (raw, glider) in enumerate(zip(doc["glider"], scenario.gliders)):
+        g = Table(path, f"glider[{i}]", raw, "glider")
+        _name(g, "id", glider.id)
+        for key in ("start", "goal"):
+            _coordinates(g, key)
+        _within(g, "altitude_m", glider.altitude_m, LIMITS["glider.altitude_m"])
+        if g.has("energy_m"):
+            _within(g, "energy_m", glider.energy_m, LIMITS["glider.energy_m"], energy_high)
+        _within(g, "heading_deg", glider.heading_deg, LIMITS["glider.heading_deg"])
+        _within(g, "goal_heading_deg", glider.goal_heading_deg, LIMITS["glider.goal_heading_deg"])
+    for i, (raw, point) in enumerate(zip(doc.get("interest_point", []), scenario.interest_points)):
+        p = Table(path, f"interest_point[{i}]", raw, "interest_point")
+        _name(p, "id", point.id)
+        _coordinates(p, "at")
+    for i, (raw, thermal) in enumerate(zip(doc.get("thermal", []), scenario.thermals)):
+        h = Table(path, f"thermal[{i}]", raw, "thermal")
+        _name(h, "id", thermal.id)
+        _coordinates(h, "at")
+        _within(h, "gain_m", thermal.gain_m, LIMITS["thermal.gain_m"])
+        if h.has("energy_m"):
+            _within(h, "energy_m", thermal.energy_m, LIMITS["thermal.energy_m"], energy_high)
+        strength, size = THERMAL_DEFAULTS[thermal.model][0::2]
+        _within(h, strength, thermal.strength_mps, LIMITS[f"thermal.{strength}"])
+        _within(h, size, thermal.size_m, LIMITS[f"thermal.{size}"])
+        if thermal.model == "gaussian" and math.isfinite(thermal.top_m):
+            _within(h, "zi_m", thermal.top_m, LIMITS["thermal.zi_m"])
+    env = Table(path, "environment", doc.get("environment", {}), "environment")
+    _within(env, "sink_mps", scenario.environment.sink_mps, LIMITS["environment.sink_mps"])
+    _within(env, "area_m2", scenario.environment.area_m2, LIMITS["environment.area_m2"])
+    if env.has("wind"):
+        w = Table(path, "environment.wind", env.data["wind"], "wind")
+        for key in ("speed_mps", "from_deg"):
+            _within(w, key, w.data[key], LIMITS[f"environment.wind.{key}"])
+    _separations(path, doc, scenario)
+
+
+def _separations(path: Path, doc: dict, scenario: Scenario) -> None:
+    """Every leg a route could have is at least MIN_SEPARATION_M long: between a glider's start, its goal and
+    the waypoints (a leg of zero length has no direction, and its PH curve no shape)."""
+    points = [("interest_point", i, "at", p.at) for i, p in enumerate(scenario.interest_points)]
+    points += [("thermal", i, "at", t.at) for i, t in enumerate(scenario.thermals)]
+    pairs = [(a, b) for k, a in enumerate(points) for b in points[:k]]
+    for i, glider in enumerate(scenario.gliders):
+        start, goal = ("glider", i, "start", glider.start), ("glider", i, "goal", glider.goal)
+        pairs += [(goal, start)] + [(p, start) for p in points] + [(p, goal) for p in points]
+    for (schema, i, key, at), (other_schema, j, other_key, other) in pairs:
+        if math.dist(at, other) < MIN_SEPARATION_M:
+            Table(path, f"{schema}[{i}]", doc[schema][i], schema).fail(
+                key, f"must be at least {MIN_SEPARATION_M:g} m from {other_schema}[{j}].{other_key} {list(other)}")
 
 
 def load_scenario(path: str | Path) -> Scenario:
