@@ -118,9 +118,24 @@ def plan_json(plan: Plan) -> str:
 
 
 def write_plan(plan: Plan, path: str | Path) -> Path:
+    """Write plan.json through a temporary file and a rename (a kill or a full disk never leaves half a plan);
+    an OSError names the path."""
+    import os
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(plan_json(plan), encoding="utf-8")
+    text = plan_json(plan)
+    tmp = path.with_name(f".partial-{path.name}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.is_char_device():               # -o /dev/null, /dev/full: write there directly
+            path.write_text(text, encoding="utf-8")
+            return path
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        if tmp.parent.is_dir():
+            tmp.unlink(missing_ok=True)
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
     return path
 
 

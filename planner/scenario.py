@@ -41,6 +41,7 @@ SCHEMA: dict[str, set[str]] = {
     "environment": {"wind", "sink_mps", "area_m2"},
     "wind": {"from_deg", "speed_mps"},
 }
+SCHEMA["planner"] |= {"memory_limit_gb"}      # the planner's size guard (planner.vsp.guard)
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,7 @@ LIMITS: dict[str, Limit] = {
                                     "75 deg is already 3.9 g"),
     "planner.cruise_speed_mps": Limit(3.0, 80.0, "m/s", "without a measured polar (with one: the polar's measured "
                                       "straight-flight speed range)"),
+    "planner.memory_limit_gb": Limit(0.0, 4096.0, "GiB", "the planner's size guard (planner.vsp.guard)"),
     "glider.altitude_m": Limit(0.0, CEILING_M, "m", "start height above ground, below the ceiling"),
     "glider.energy_m": Limit(0.0, math.nan, "m", "at most glide_ratio x ceiling of range", low_open=False),
     "glider.heading_deg": Limit(-360.0, 360.0, "deg", "a compass direction", low_open=False),
@@ -181,6 +183,7 @@ class PlannerSettings:
     bank_limit_deg: float = DEFAULT_BANK_LIMIT_DEG
     cruise_speed_mps: float = DEFAULT_CRUISE_SPEED_MPS
     energy_model: str = "thesis"        # EPP cost: "thesis" (arc length) or "turn-aware" (+ turning sink)
+    memory_limit_gb: float | None = None    # the size guard's limit (None: COOPSOAR_MEMORY_LIMIT_GB, else 2 GiB)
 
 
 @dataclass(frozen=True)
@@ -310,6 +313,14 @@ def _planner(path: Path, doc: dict, aircraft: str) -> PlannerSettings:
     )
 
 
+def _memory_limit(t: Table, settings: PlannerSettings) -> PlannerSettings:
+    from dataclasses import replace
+
+    limit = t.optional_number("memory_limit_gb")
+    _within(t, "memory_limit_gb", limit, LIMITS["planner.memory_limit_gb"])
+    return replace(settings, memory_limit_gb=limit)
+
+
 def _energy_model(t: Table, aircraft: str, has_polar: bool) -> str:
     model = t.text("energy_model", "thesis")
     if model not in ("thesis", "turn-aware"):
@@ -408,6 +419,7 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
         raise ScenarioError(path, "scenario", None, "missing [scenario] table")
     aircraft = head.text("aircraft", DEFAULT_AIRCRAFT)
     settings = _planner(path, doc, aircraft)
+    settings = _memory_limit(Table(path, "planner", doc.get("planner", {}), "planner"), settings)
     seen: dict[str, str] = {}
     gliders, ips, thermals = [], [], []
     for i, raw in enumerate(_tables(path, doc, "glider")):

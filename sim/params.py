@@ -103,3 +103,17 @@ def _value(path, where: str, entry) -> float:
     if not lo <= value <= hi:
         raise AircraftError(f"{path}: {where}.value = {value!r} is outside its range [{lo}, {hi}]")
     return float(value)
+
+
+def check_flyable(aircraft: str) -> AircraftParams:
+    """What ``soar fly`` needs of an aircraft, checked without starting JSBSim (``soar plan`` checks the same):
+    a JSBSim model (ours, or one shipped with JSBSim) and valid autopilot parameters. Raises AircraftError."""
+    from importlib.util import find_spec
+
+    ours = aircraft_folder(aircraft)
+    if not (ours / f"{aircraft}.xml").exists():
+        spec = find_spec("jsbsim")                  # where JSBSim lives, without importing it
+        roots = [Path(p) for p in (spec.submodule_search_locations or [])] if spec else []
+        if not any((root / "aircraft" / aircraft / f"{aircraft}.xml").exists() for root in roots):
+            raise AircraftError(f"aircraft {aircraft!r} is neither in {ours.parent} nor shipped with JSBSim")
+    return load_params(aircraft)

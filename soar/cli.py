@@ -1,8 +1,12 @@
 """The ``soar`` command line.
 
-Exit status: 0 success, 2 bad input (one line naming file, field and value), 3 no feasible plan (no joint
-visitation plan, or a PH route that breaks a constraint; the plan file is written in the second case),
-4 a flight that did not reach its goal (``soar fly``; every file is written all the same).
+Exit status: 0 success, 1 ``soar check``/``soar report`` found damaged or missing files, 2 bad input (one line
+naming file, field and value; also an output that cannot be written, a problem too large for the solver, an
+output folder holding an earlier run without ``--overwrite``), 3 no feasible plan (no joint visitation plan, or
+a PH route that breaks a constraint; the plan file is written in the second case), 4 a flight that did not reach
+its goal (``soar fly``; every file is written all the same) and, for ``soar batch``, some run that failed or did
+not reach its goal, 70 an internal error (a bug: one line, the traceback with COOPSOAR_DEBUG=1), 130 Ctrl-C,
+143 SIGTERM (one line each; the recordings are closed first).
 """
 from __future__ import annotations
 
@@ -14,19 +18,24 @@ import threading
 from pathlib import Path
 
 import planner
+from planner.aircraft import PolarError
 from planner.planning import InfeasibleScenario, route_problems, summary_lines
 from planner.plans import write_plan
 from planner.scenario import ScenarioError, load_scenario
-from planner.vsp import SOLVERS
-from sim.params import AircraftError
+from planner.vsp import SOLVERS, ProblemTooLarge
+from sim.params import AircraftError, check_flyable
 
+EXIT_DAMAGED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
 EXIT_FLIGHT_FAILED = 4
+EXIT_INTERNAL = 70
+BAD_INPUT = (ScenarioError, AircraftError, PolarError, ProblemTooLarge)
 
 
 def _plan(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
+    check_flyable(scenario.aircraft)            # what soar fly would reject, soar plan rejects too
     result = planner.plan(scenario, args.solver, args.vsp_only)
     out = Path(args.output) if args.output else Path("out") / scenario.name / "plan.json"
     write_plan(result, out)
@@ -54,10 +63,14 @@ def _fly(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     out = Path(args.output) if args.output else Path("out") / load_scenario(args.scenario).name
     live = tuple(args.rerun) if mode in ("spawn", "connect") else ()
-    result = run_mission(args.scenario, out, args.seed, args.plan, "mcap" if mode == "off" else "all", live)
+    result = run_mission(args.scenario, out, args.seed, args.plan, "mcap" if mode == "off" else "all", live,
+                         overwrite=args.overwrite)
     print("\n".join(summary_table(result.summary)))
     print(f"wrote {out / 'summary.json'}")
-    print(f"wrote {build_report(out, args.scenario)[1]}")
+    md, page, problems = build_report(out, args.scenario, with_problems=True)
+    for line in problems:
+        print(f"report: {line}", file=sys.stderr)
+    print(f"wrote {page}")
     return 0 if result.all_at_goal else EXIT_FLIGHT_FAILED
 
 
@@ -76,9 +89,11 @@ def _batch(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from soar.report import build_report
 
-    md, page = build_report(args.folder, args.scenario)
+    md, page, problems = build_report(args.folder, args.scenario, with_problems=True)
+    for line in problems:
+        print(f"report: {line}", file=sys.stderr)
     print(f"wrote {md}\nwrote {page}")
-    return 0
+    return EXIT_DAMAGED if problems else 0
 
 
 def _check(args: argparse.Namespace) -> int:
@@ -147,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("-o", "--output", help="output folder (default out/<scenario>)")
     fly.add_argument("--seed", type=int, default=0, help="recorded with the run (the flight is deterministic)")
     fly.add_argument("--plan", help="fly this plan.json instead of planning")
+    fly.add_argument("--overwrite", action="store_true",
+                     help="replace an earlier run in the output folder (without it, such a folder is refused)")
     fly.add_argument("--rerun", nargs="+", default=["save"], metavar="MODE",
                      help="save (default: flight.rrd only), spawn (also a live viewer), connect ADDR, or off")
     fly.set_defaults(run=_fly)
@@ -180,22 +197,63 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Interrupted(BaseException):
+    """Ctrl-C or SIGTERM: unwinds through every finally (closing the recorders), then exits 128 + signal."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
 def _terminate(signum, frame):
-    raise SystemExit(128 + signum)           # unwinds through every finally, closing the recorders
+    raise Interrupted(signum)
+
+
+def _install_signals() -> None:
+    if threading.current_thread() is not threading.main_thread():
+        return
+    signal.signal(signal.SIGTERM, _terminate)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:    # not when started with SIGINT ignored
+        signal.signal(signal.SIGINT, _terminate)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+def _os_error(exc: OSError) -> str:
+    where = f"{exc.filename}: " if exc.filename else ""
+    return f"error: {where}{exc.strerror or _one_line(exc)}"
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _terminate)
+    _install_signals()
     try:
         return args.run(args)
-    except (ScenarioError, AircraftError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except BAD_INPUT as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except InfeasibleScenario as exc:
-        print(f"infeasible: {exc}", file=sys.stderr)
+        print(f"infeasible: {_one_line(exc)}", file=sys.stderr)
         return EXIT_INFEASIBLE
+    except OSError as exc:                         # a full disk, -o under a file, a folder we may not write
+        print(_os_error(exc), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        print("error: out of memory (set COOPSOAR_MEMORY_LIMIT_GB lower, or plan fewer waypoints)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (Interrupted, KeyboardInterrupt) as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        name = "interrupted (Ctrl-C)" if signum == signal.SIGINT else f"terminated ({signal.Signals(signum).name})"
+        print(f"{name}: stopped; files written so far are closed (soar check shows what they hold)", file=sys.stderr)
+        return 128 + signum
+    except Exception as exc:                       # a bug: one line, and the traceback when asked for
+        if os.environ.get("COOPSOAR_DEBUG"):
+            raise
+        print(f"internal error: {type(exc).__name__}: {_one_line(exc)[:300]} (COOPSOAR_DEBUG=1 shows the "
+              "traceback; please report it)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

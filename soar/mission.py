@@ -2,16 +2,18 @@
 telemetry -> summary (the report is built from the folder afterwards, by ``soar.report``)."""
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import planner
 from planner.planning import require_flyable
 from planner.plans import Plan, read_plan, write_plan
-from planner.scenario import Scenario, load_scenario
+from planner.scenario import Scenario, ScenarioError, load_scenario
 from sim.flight import GliderFlight, fly_plan
+from sim.params import check_flyable
 from sim.thermals import ThermalField
-from soar.record import open_recorders
+from soar.record import close_all, open_recorders
 from soar.summary import mission_summary, write_summary
 from soar.tracks import write_tracks
 
@@ -29,20 +31,61 @@ class MissionResult:
         return all(f.outcome == "goal" for f in self.flights)
 
 
+#: What a run writes into its folder (and ``--overwrite`` removes before a re-run: nothing else is touched).
+RUN_FILES = ("plan.json", "summary.json", "tracks.npz", "flight.mcap", "flight.rrd", "report.md", "report.html")
+RUN_PATTERNS = ("report_*.png", "scenario-*.toml", ".partial-*")
+
+
+def run_files(folder: Path) -> list[Path]:
+    """The files of an earlier run in a folder."""
+    found = [folder / name for name in RUN_FILES if (folder / name).exists()]
+    return found + [p for pattern in RUN_PATTERNS for p in sorted(folder.glob(pattern))]
+
+
+def prepare_folder(folder: Path, overwrite: bool) -> None:
+    """A folder that holds an earlier run is refused (ScenarioError, exit 2) unless ``overwrite``, which removes
+    that run's files first, so a new run is never mixed with an old one (a killed re-run leaves only its own
+    files). Other files in the folder are kept."""
+    if folder.exists() and not folder.is_dir():
+        raise ScenarioError(folder, "output", str(folder), "is a file, not a folder")
+    old = run_files(folder) if folder.is_dir() else []
+    if old and not overwrite:
+        raise ScenarioError(folder, "output", str(folder), f"holds an earlier run ({old[0].name}, ...): give "
+                            "--overwrite to replace it, or another -o folder")
+    for path in old:
+        path.unlink()
+    folder.mkdir(parents=True, exist_ok=True)
+
+
 def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, plan_path: str | Path | None = None,
-                record: str = "all", live: tuple = ()) -> MissionResult:
+                record: str = "all", live: tuple = (), overwrite: bool = False) -> MissionResult:
     """Plan the scenario (or read ``plan_path``), fly it, and write plan.json, the recordings (``record``: none,
-    mcap or all), summary.json and tracks.npz into ``folder``. Raises ScenarioError on bad input and
-    InfeasibleScenario when there is nothing flyable."""
+    mcap or all), summary.json and tracks.npz into ``folder``. Raises ScenarioError on bad input (and on a folder
+    holding an earlier run, unless ``overwrite``), AircraftError on an aircraft that cannot fly, and
+    InfeasibleScenario when there is nothing flyable. Everything is checked before the first file is written;
+    the recorders are closed on every path out, set-up included."""
     scenario = load_scenario(scenario_path)
+    check_flyable(scenario.aircraft)
     plan = read_plan(plan_path, scenario) if plan_path else planner.plan(scenario)
     require_flyable(plan)
     folder = Path(folder)
+    prepare_folder(folder, overwrite)
     write_plan(plan, folder / "plan.json")
     air = ThermalField.of(scenario)
-    recorders = open_recorders(folder, scenario, plan, seed, scenario_path, air, record, live)
-    flights = fly_plan(scenario, plan, air, recorders=tuple(recorders))
+    recorders: list = []
+    try:
+        open_recorders(folder, scenario, plan, seed, scenario_path, air, record, live, opened=recorders)
+        flights = fly_plan(scenario, plan, air, recorders=tuple(recorders))
+    finally:
+        close_all(recorders)
     summary = mission_summary(scenario, plan, flights, seed)
-    write_summary(summary, folder / "summary.json")
-    write_tracks(flights, folder / "tracks.npz")
+    _atomic(folder / "summary.json", lambda path: write_summary(summary, path))
+    _atomic(folder / "tracks.npz", lambda path: write_tracks(flights, path))
     return MissionResult(scenario, plan, flights, summary, folder)
+
+
+def _atomic(path: Path, write) -> None:
+    """Write through a temporary file and rename: a kill never leaves the file half written."""
+    tmp = path.with_name(".partial-" + path.name)
+    write(tmp)
+    os.replace(tmp, path)

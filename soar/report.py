@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import html
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -27,25 +28,52 @@ from sim.records import RECORD_FIELDS, cruise_steps, height_budget
 from sim.thermals import ThermalField
 from soar import html as page_html
 from soar.pictures import png_bytes
-from soar.record.check import json_decoder_factory
 from soar.record.common import planned_route_3d
 from soar.summary import percent_error
 
 
 def read_states(mcap_path: Path) -> dict[str, dict[str, np.ndarray]]:
-    """The flown state records of every glider, from the MCAP's ``/glider/<id>/state`` channels."""
-    from mcap.reader import make_reader
+    """The flown state records of every glider, from the MCAP's ``/glider/<id>/state`` channels (of a torn file,
+    those before the tear)."""
+    return read_states_checked(mcap_path)[0]
 
+
+def read_states_checked(mcap_path: Path) -> tuple[dict[str, dict[str, np.ndarray]], bool]:
+    """(the flown states per glider, whether the MCAP was complete)."""
+    from soar.record.check import read_messages
+
+    prefix, suffix = "/glider/", "/state"
+    messages, _, complete = read_messages(mcap_path, lambda t: t.startswith(prefix) and t.endswith(suffix))
     rows: dict[str, list] = {}
-    with open(mcap_path, "rb") as f:
-        reader = make_reader(f, validate_crcs=True, decoder_factories=[json_decoder_factory()])
-        for _, channel, _, state in reader.iter_decoded_messages(log_time_order=False):
-            if channel.topic.endswith("/state"):
-                glider = channel.topic.split("/")[2]
-                rows.setdefault(glider, []).append([np.nan if state[k] is None else
-                                                    (state["mode_code"] if k == "mode" else state[k])
-                                                    for k in RECORD_FIELDS])
-    return {g: {k: np.array(r, dtype=float)[:, i] for i, k in enumerate(RECORD_FIELDS)} for g, r in rows.items()}
+    for topic, state in messages:
+        glider = topic[len(prefix):-len(suffix)]
+        try:
+            rows.setdefault(glider, []).append([np.nan if state[k] is None else
+                                                (state["mode_code"] if k == "mode" else state[k])
+                                                for k in RECORD_FIELDS])
+        except (KeyError, TypeError):
+            complete = False
+    tracks = {}
+    for g, r in rows.items():
+        a = np.array(r, dtype=float).reshape(-1, len(RECORD_FIELDS))
+        tracks[g] = {k: a[:, i] for i, k in enumerate(RECORD_FIELDS)}
+    return tracks, complete
+
+
+def finite_tracks(tracks: dict, problems: list[str]) -> dict:
+    """The tracks without their non-finite samples (a diverged glider's last states), each drop noted."""
+    out = {}
+    for glider, track in tracks.items():
+        keep = np.isfinite(track["x"]) & np.isfinite(track["y"]) & np.isfinite(track["height_m"]) \
+            & np.isfinite(track["t"])
+        if not keep.all():
+            problems.append(f"glider {glider}: {int((~keep).sum())} non-finite samples left out (the flight "
+                            "diverged)")
+        out[glider] = {k: v[keep] for k, v in track.items()}
+        if not keep.any():
+            problems.append(f"glider {glider}: no finite sample recovered")
+            del out[glider]
+    return out
 
 
 def leg_rows(scenario: Scenario, route: GliderRoute, track: dict, turn_aware: TurnAwareModel) -> list[dict]:
@@ -190,40 +218,165 @@ def glider_section(scenario, route: GliderRoute, glider, track, turn_aware, wind
     }
 
 
-def build_report(folder: str | Path, scenario_path: str | Path | None = None) -> tuple[Path, Path]:
-    """Write report.md (with its PNGs beside it) and a self-contained report.html for a run folder."""
+def build_report(folder: str | Path, scenario_path: str | Path | None = None, with_problems: bool = False):
+    """Write report.md (with its PNGs beside it) and a self-contained report.html for a run folder; returns
+    their paths (and, ``with_problems``, what could not be read). Never raises on damaged or missing run files:
+    a killed or diverged run is reported from what was recovered, and the report says so."""
     folder = Path(folder)
+    problems: list[str] = []
+    try:
+        md, page = _full_report(folder, scenario_path, problems)
+    except Exception as exc:           # something the full report needs is missing or damaged
+        found: list[str] = []
+        md, page = _partial_report(folder, scenario_path, found)
+        problems += found or [_problem("the full report", exc)]
+    if problems:
+        md, page = _with_notes(md, page, problems)
+    (folder / "report.md").write_text(md, encoding="utf-8")
+    (folder / "report.html").write_text(page, encoding="utf-8")
+    paths = folder / "report.md", folder / "report.html"
+    return (*paths, problems) if with_problems else paths
+
+
+def _problem(what: str, exc: Exception) -> str:
+    return f"{what}: {type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+
+
+def safe_name(glider_id: str) -> str:
+    """A glider id as part of a file name (ids are file-name safe since the scenario checks, older runs not)."""
+    return re.sub(r"[^A-Za-z0-9._-]", "_", glider_id).lstrip(".") or "_"
+
+
+def _read_summary(path: Path) -> dict:
+    summary = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(summary, dict) or not isinstance(summary.get("gliders"), list):
+        raise ValueError("no gliders list")
+    return summary
+
+
+def _full_report(folder: Path, scenario_path, problems: list[str]) -> tuple[str, str]:
     plan = read_plan(folder / "plan.json")
-    summary = json.loads((folder / "summary.json").read_text())
+    summary = _read_summary(folder / "summary.json")
     scenario_file = Path(scenario_path) if scenario_path else _attached_scenario(folder)
     scenario = load_scenario(scenario_file)
     air = ThermalField.of(scenario)
-    tracks = read_states(folder / "flight.mcap")
+    tracks, complete = read_states_checked(folder / "flight.mcap")
+    if not complete:
+        problems.append("flight.mcap: INCOMPLETE (no summary/footer): the flown states are those before the tear")
+    tracks = finite_tracks(tracks, problems)
     turn_aware = TurnAwareModel(load_polar(scenario.aircraft), scenario.planner.cruise_speed_mps)
     wind = bool(np.any(air.wind))
     reached = {i for g in summary["gliders"] for i in g["interest_points_reached"]}
-    sections = [glider_section(scenario, plan.route(g["id"]), g, tracks[g["id"]], turn_aware, wind)
-                for g in summary["gliders"]]
+    gliders, sections = [], []
+    for g in summary["gliders"]:
+        try:
+            sections.append(glider_section(scenario, plan.route(g["id"]), g, tracks[g["id"]], turn_aware, wind))
+            gliders.append(g)
+        except Exception as exc:       # no track, no route, a field missing: the others are still reported
+            problems.append(_problem(f"glider {g.get('id')}", exc))
+    if not sections:
+        raise ValueError("no glider could be reported in full")
+    summary = {**summary, "gliders": gliders}
     pictures = {"report_map.png": map_picture(scenario, plan, tracks, air, reached)}
     pictures |= {f"report_height_{s['id']}.png": s["height_png"] for s in sections}
     for name, data in pictures.items():
-        (folder / name).write_bytes(data)
+        (folder / _safe_picture(name)).write_bytes(data)
     md, page = _markdown(scenario, summary, sections), _html(scenario, summary, sections, pictures)
-    (folder / "report.md").write_text(md, encoding="utf-8")
-    (folder / "report.html").write_text(page, encoding="utf-8")
-    return folder / "report.md", folder / "report.html"
+    for name in pictures:
+        md = md.replace(f"({name})", f"({_safe_picture(name)})")
+    return md, page
+
+
+def _safe_picture(name: str) -> str:
+    stem = name[:-len(".png")]
+    return f"{safe_name(stem)}.png"
+
+
+def _with_notes(md: str, page: str, problems: list[str]) -> tuple[str, str]:
+    """The reports with a note at the top: what could not be read."""
+    lines = ["**This run's files are incomplete or damaged; this report is built from what was recovered:**", ""]
+    lines += [f"- {p}" for p in problems] + [""]
+    title, _, rest = md.partition("\n")
+    md = "\n".join([title, "", *lines, rest])
+    items = "".join(f"<li>{html.escape(p)}</li>" for p in problems)
+    note = (f"<p><b>This run's files are incomplete or damaged; this report is built from what was recovered:"
+            f"</b></p><ul>{items}</ul>\n")
+    return md, page.replace("</h1>\n", "</h1>\n" + note, 1)
+
+
+def _attempt(problems: list[str], what: str, read):
+    try:
+        return read()
+    except Exception as exc:
+        problems.append(_problem(what, exc))
+        return None
+
+
+def _partial_report(folder: Path, scenario_path, problems: list[str]) -> tuple[str, str]:
+    """What can be said of a run whose files are not all there: per glider, the recovered flight (samples, last
+    time and height, distance flown), the outcome when the summary has it, and the pictures that can be drawn."""
+    plan = _attempt(problems, "plan.json", lambda: read_plan(folder / "plan.json"))
+    summary = _attempt(problems, "summary.json", lambda: _read_summary(folder / "summary.json"))
+    scenario = _attempt(problems, "scenario", lambda: load_scenario(
+        Path(scenario_path) if scenario_path else _attached_scenario(folder)))
+    tracks = _attempt(problems, "flight.mcap", lambda: read_states_checked(folder / "flight.mcap")[0]) or {}
+    tracks = finite_tracks(tracks, [])
+    outcomes = {g.get("id"): g for g in (summary or {}).get("gliders", []) if isinstance(g, dict)}
+    ids = list(dict.fromkeys([r.id for r in plan.routes.gliders] if plan and plan.routes else []
+                             + list(outcomes) + list(tracks)))
+    name = scenario.name if scenario else (plan.scenario if plan else folder.name)
+    rows = []
+    for glider in ids:
+        track, known = tracks.get(glider), outcomes.get(glider, {})
+        route = plan.route(glider) if plan and plan.routes and glider in {r.id for r in plan.routes.gliders} else None
+        rows.append({
+            "id": str(glider), "outcome": str(known.get("outcome", "unknown (no summary: the run was stopped?)")),
+            "samples": len(track["t"]) if track else 0,
+            "end_s": float(track["t"][-1]) if track else None,
+            "height_m": float(track["height_m"][-1]) if track else None,
+            "flown_m": float(np.sum(np.hypot(np.diff(track["x"]), np.diff(track["y"])))) if track else None,
+            "planned_m": route.arc_length_m if route else None})
+    pictures = {}
+    if scenario and plan and plan.routes:
+        air = _attempt(problems, "thermal field", lambda: ThermalField.of(scenario))
+        if air is not None and tracks:
+            data = _attempt(problems, "map picture", lambda: map_picture(scenario, plan, tracks, air, set()))
+            if data:
+                pictures["report_map.png"] = data
+        polar = _attempt(problems, "polar", lambda: load_polar(scenario.aircraft))
+        for glider in ids:
+            if glider in tracks and polar and glider in {r.id for r in plan.routes.gliders}:
+                data = _attempt(problems, f"glider {glider} height picture", lambda g=glider: height_picture(
+                    scenario, plan.route(g), tracks[g], TurnAwareModel(polar, scenario.planner.cruise_speed_mps),
+                    float(tracks[g]["height_m"][0])))
+                if data:
+                    pictures[f"report_height_{safe_name(glider)}.png"] = data
+    for picture, data in pictures.items():
+        (folder / picture).write_bytes(data)
+    table = _md_table(rows, PARTIAL_COLUMNS)
+    md = "\n".join([f"# Energy report: {name} (partial)", "", "Per glider, what was recovered of the flight.", "",
+                     table, ""] + [f"![{p}]({p})\n" for p in pictures])
+    parts = [f"<p>{html.escape('Per glider, what was recovered of the flight.')}</p>",
+             _html_table(rows, PARTIAL_COLUMNS)] + [page_html.image(p, d) for p, d in pictures.items()]
+    return md, page_html.page(f"Energy report: {name} (partial)", parts)
+
+
+PARTIAL_COLUMNS = [("id", "glider", "{}"), ("outcome", "outcome", "{}"), ("samples", "states recovered", "{}"),
+                   ("end_s", "last t s", "{:.1f}"), ("height_m", "last height m", "{:.1f}"),
+                   ("flown_m", "flown m", "{:.1f}"), ("planned_m", "planned arc m", "{:.1f}")]
 
 
 def _attached_scenario(folder: Path) -> Path:
-    """The scenario file attached to the run's MCAP, extracted next to it (the run is then self-describing)."""
-    from mcap.reader import make_reader
+    """The scenario file attached to the run's MCAP, extracted next to it (the run is then self-describing);
+    a torn MCAP still has it (attachments are written first)."""
+    from soar.record.check import read_messages
 
-    with open(folder / "flight.mcap", "rb") as f:
-        for attachment in make_reader(f).iter_attachments():
-            if attachment.media_type == "application/toml":
-                path = folder / f"scenario-{attachment.name}"
-                path.write_bytes(attachment.data)
-                return path
+    _, attachments, _ = read_messages(folder / "flight.mcap", lambda topic: False)
+    for attachment in attachments:
+        if attachment.media_type == "application/toml":
+            path = folder / f"scenario-{safe_name(Path(attachment.name).name)}"
+            path.write_bytes(attachment.data)
+            return path
     raise FileNotFoundError(f"{folder / 'flight.mcap'} has no scenario attachment")
 
 

@@ -38,22 +38,70 @@ def read_complete(path: Path) -> dict:
                 "start_s": stats.message_start_time / 1e9, "end_s": stats.message_end_time / 1e9}
 
 
+def stream_records(path: Path):
+    """Every record of an MCAP up to the first that cannot be read (a torn file fails in several ways inside
+    the reader: McapError, EOFError, struct.error, ValueError, zstd errors...), then stops: never raises on the
+    file's contents."""
+    try:
+        with open(path, "rb") as f:
+            records = StreamReader(f, skip_magic=False, validate_crcs=True).records
+            while True:
+                try:
+                    record = next(records)
+                except StopIteration:
+                    return
+                except Exception:
+                    return
+                yield record
+    except OSError:
+        return
+
+
 def recover(path: Path) -> dict:
     """Everything readable up to the last complete record of a torn MCAP."""
     topics: dict[int, str] = {}
     counts: Counter = Counter()
     last = 0
-    with open(path, "rb") as f:
-        try:
-            for record in StreamReader(f, skip_magic=False, validate_crcs=True).records:
-                if isinstance(record, Channel):
-                    topics[record.id] = record.topic
-                elif isinstance(record, Message):
-                    counts[topics.get(record.channel_id, str(record.channel_id))] += 1
-                    last = max(last, record.log_time)
-        except (McapError, EOFError, ValueError):
-            pass
+    for record in stream_records(path):
+        if isinstance(record, Channel):
+            topics[record.id] = record.topic
+        elif isinstance(record, Message):
+            counts[topics.get(record.channel_id, str(record.channel_id))] += 1
+            last = max(last, record.log_time)
     return {"complete": False, "counts": dict(counts), "messages": sum(counts.values()), "end_s": last / 1e9}
+
+
+def read_messages(path: Path, wanted=lambda topic: True) -> tuple[list[tuple[str, dict]], list, bool]:
+    """(topic, decoded JSON) of every message on a wanted topic, the attachments, and whether the file was
+    complete; a torn file gives what precedes the tear. Raises OSError only when the file cannot be opened."""
+    from mcap.records import Attachment
+
+    with open(path, "rb"):
+        pass
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f, validate_crcs=True, decoder_factories=[json_decoder_factory()])
+            if reader.get_summary() is None:
+                raise McapError("no summary")
+            attachments = list(reader.iter_attachments())
+            messages = [(channel.topic, decoded) for _, channel, _, decoded
+                        in reader.iter_decoded_messages(log_time_order=False) if wanted(channel.topic)]
+            return messages, attachments, True
+    except Exception:            # torn: read it record by record, as far as it goes
+        pass
+    topics: dict[int, str] = {}
+    messages, attachments = [], []
+    for record in stream_records(path):
+        if isinstance(record, Channel):
+            topics[record.id] = record.topic
+        elif isinstance(record, Attachment):
+            attachments.append(record)
+        elif isinstance(record, Message) and wanted(topics.get(record.channel_id, "")):
+            try:
+                messages.append((topics[record.channel_id], json.loads(record.data)))
+            except (KeyError, ValueError):
+                break
+    return messages, attachments, False
 
 
 def inspect_mcap(path: Path) -> dict:
@@ -63,14 +111,42 @@ def inspect_mcap(path: Path) -> dict:
         return recover(path)
 
 
+def _json_state(path: Path) -> str | None:
+    """None when the JSON file is whole, else what is wrong with it."""
+    try:
+        json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        return f"DAMAGED (not readable JSON: {' '.join(str(exc).split())[:120]})"
+    return None
+
+
+def _npz_state(path: Path) -> str | None:
+    import numpy as np
+
+    try:
+        with np.load(path) as archive:
+            for key in archive.files:
+                archive[key]
+    except Exception as exc:                 # zipfile.BadZipFile, EOFError, ValueError, zlib.error ...
+        return f"DAMAGED (not a readable archive: {type(exc).__name__}: {' '.join(str(exc).split())[:120]})"
+    return None
+
+
 def check_run(folder: str | Path) -> tuple[list[str], bool]:
-    """Lines describing the folder, and whether everything in it is complete."""
+    """Lines describing the folder, and whether everything in it is complete. Never raises on a damaged file."""
     folder = Path(folder)
+    if not folder.is_dir():
+        return [f"{folder}: not a folder"], False
     lines, ok = [], True
-    for name in ("plan.json", "summary.json", "tracks.npz"):
-        present = (folder / name).exists()
-        ok &= present
-        lines.append(f"{name}: {'present' if present else 'MISSING'}")
+    for name, state in (("plan.json", _json_state), ("summary.json", _json_state), ("tracks.npz", _npz_state)):
+        path = folder / name
+        if not path.exists():
+            ok = False
+            lines.append(f"{name}: MISSING")
+            continue
+        problem = state(path)
+        ok &= problem is None
+        lines.append(f"{name}: {problem or 'present, readable'}")
     mcap = folder / "flight.mcap"
     if mcap.exists():
         info = inspect_mcap(mcap)
@@ -83,18 +159,90 @@ def check_run(folder: str | Path) -> tuple[list[str], bool]:
         lines.append("flight.mcap: MISSING")
     rrd = folder / "flight.rrd"
     if rrd.exists():
-        lines.append(f"flight.rrd: {_rrd_state(rrd)}")
+        state, complete = _rrd_state(rrd)
+        ok &= complete
+        lines.append(f"flight.rrd: {state}")
     return lines, ok
 
 
-def _rrd_state(path: Path) -> str:
+RRD_HEADER = 12          # "RRF2", version, options; then frames of (kind u64, length u64, payload)
+RRD_FRAME_KINDS = {0, 1, 2, 3}   # end of stream, store info, arrow message, blueprint activation
+
+
+def rrd_readable_prefix(path: Path) -> tuple[int, bool]:
+    """(bytes of whole frames at the start of the file, whether the stream ends cleanly) of a .rrd: a file torn
+    by a kill is readable up to its last whole frame."""
+    import struct
+
+    data = path.read_bytes()
+    if len(data) < RRD_HEADER or data[:4] != b"RRF2":
+        return 0, False
+    offset = RRD_HEADER
+    while offset + 16 <= len(data):
+        kind, length = struct.unpack_from("<QQ", data, offset)
+        if kind not in RRD_FRAME_KINDS or offset + 16 + length > len(data):
+            return offset, False
+        offset += 16 + length
+        if kind == 0:
+            return offset, True
+    return offset, False
+
+
+def read_rrd(path: Path):
+    """(RrdReader, whole) of a .rrd, a torn one read from a copy cut at its last whole frame (raises
+    RuntimeError/ValueError when nothing is readable)."""
+    import tempfile
     import warnings
 
     import rerun.chunk
 
+    size, ended = rrd_readable_prefix(path)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        reader = rerun.chunk.RrdReader(str(path))
-        recordings = reader.recordings()
-    torn = any("no footer" in str(w.message) for w in caught)
-    return f"{'INCOMPLETE (no footer)' if torn else 'complete'}, {len(recordings)} recording(s)"
+        if ended or size == path.stat().st_size:
+            try:
+                reader = rerun.chunk.RrdReader(str(path))
+                list(reader.recordings())
+                footer = not any("no footer" in str(w.message) for w in caught)
+                return reader, footer and ended
+            except Exception:
+                pass
+        if size <= RRD_HEADER:
+            raise ValueError("no whole frame")
+        copy = tempfile.NamedTemporaryFile(suffix=".rrd", delete=False)
+        with open(path, "rb") as f, copy:
+            copy.write(f.read(size))
+        reader = rerun.chunk.RrdReader(copy.name)
+        reader._coopsoar_copy = copy.name                 # removed by the caller when done (rrd_summary)
+        return reader, False
+
+
+def rrd_summary(path: Path) -> dict:
+    """Recordings, rows and the last flight time (s) of the time series in a .rrd, torn or not."""
+    import os
+
+    reader, whole = read_rrd(path)
+    try:
+        recordings = len(reader.recordings())
+        rows, last = 0, 0.0
+        for chunk in reader.stream():
+            if chunk.entity_path.startswith("/plots/height/"):
+                times = chunk.to_record_batch().column("sim_time")
+                rows += chunk.num_rows
+                if len(times):
+                    last = max(last, max(t.value for t in times if t.is_valid) / 1e9)
+        return {"complete": whole, "recordings": recordings, "rows": rows, "end_s": last}
+    finally:
+        copy = getattr(reader, "_coopsoar_copy", None)
+        if copy:
+            os.unlink(copy)
+
+
+def _rrd_state(path: Path) -> tuple[str, bool]:
+    try:
+        info = rrd_summary(path)
+    except Exception as exc:                   # garbage, or not even one whole frame
+        return f"DAMAGED (nothing readable: {' '.join(str(exc).split())[:120]})", False
+    state = "complete" if info["complete"] else "INCOMPLETE (no footer: read up to the last whole frame)"
+    return (f"{state}, {info['recordings']} recording(s), {info['rows']} height rows up to t = "
+            f"{info['end_s']:.1f} s"), info["complete"]

@@ -19,6 +19,7 @@ from mcap.writer import CompressionType, Writer
 from planner.plans import Plan, plan_json
 from sim.modes import Mode
 from sim.records import FlightRecord
+from soar.record import signals_deferred
 from soar.record.common import PlannedHeight, event_text, planned_route_3d, thermal_cylinder
 from soar.record.schemas import SCHEMAS, schema_bytes
 
@@ -51,15 +52,21 @@ class McapRecorder:
     def __init__(self, path: str | Path, scenario, plan: Plan, seed: int, scenario_file: str | Path, air):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")
-        self.writer = Writer(self._file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
-        self.writer.start(profile="", library=f"coopsoar {version('coopsoar')}")
-        self.schemas = {name: self.writer.register_schema(name, "jsonschema", schema_bytes(name)) for name in SCHEMAS}
-        self.channels: dict[str, int] = {}
-        self.planned = PlannedHeight(scenario, plan)
         self._closed = False
-        self._metadata(scenario, seed, scenario_file, plan)
-        self._scene(scenario, plan, air)
+        with signals_deferred():                  # the file and its writer exist together, or neither does
+            self._file = open(self.path, "wb")
+            self.writer = Writer(self._file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
+            self.writer.start(profile="", library=f"coopsoar {version('coopsoar')}")
+        try:                                      # a failure or a signal during set-up still closes the file
+            self.schemas = {name: self.writer.register_schema(name, "jsonschema", schema_bytes(name))
+                            for name in SCHEMAS}
+            self.channels: dict[str, int] = {}
+            self.planned = PlannedHeight(scenario, plan)
+            self._metadata(scenario, seed, scenario_file, plan)
+            self._scene(scenario, plan, air)
+        except BaseException:
+            self.close()
+            raise
 
     # --- setup ---------------------------------------------------------------------------------------
     def _channel(self, topic: str, schema: str) -> int:
@@ -137,12 +144,14 @@ class McapRecorder:
             "message": f"{event['type']}: {text}", "file": "", "line": 0})
 
     def close(self) -> None:
+        """Write the summary and footer (Ctrl-C and SIGTERM held back meanwhile) and close the file."""
         if not self._closed:
             self._closed = True
-            try:
-                self.writer.finish()
-            finally:
-                self._file.close()
+            with signals_deferred():
+                try:
+                    self.writer.finish()
+                finally:
+                    self._file.close()
 
 
 def _route_points(route, planned: PlannedHeight) -> list[dict]:

@@ -9,6 +9,7 @@ mission, its id derived from scenario, seed and glider set, no wall-clock timeli
 """
 from __future__ import annotations
 
+import os
 import uuid
 from pathlib import Path
 
@@ -18,9 +19,11 @@ import rerun.blueprint as rrb
 
 from planner.plans import Plan
 from sim.records import RECORD_FIELDS, FlightRecord
+from soar.record import signals_deferred
 from soar.record.common import PlannedHeight, event_text, planned_route_3d, thermal_cylinder
 
 LIVE_FLUSH_S = 5.0
+SAVE_FLUSH_S = float(os.environ.get("COOPSOAR_RRD_FLUSH_S", "10.0"))   # simulated seconds a SIGKILL may lose
 VIEWER_PORT = 9876
 SERIES = ("height", "planned_height", "energy_error", "airspeed", "bank", "climb")
 COLUMN = {name: k for k, name in enumerate(RECORD_FIELDS)}
@@ -47,21 +50,25 @@ class RerunRecorder:
         self.rec.set_log_time_enabled(False)
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.flush_every = LIVE_FLUSH_S if live else float("inf")
+        self.flush_every = LIVE_FLUSH_S if live else SAVE_FLUSH_S
         sinks = [rr.FileSink(str(self.path))]
         if live[:1] == ("spawn",):                       # a viewer of our own, then stream to it as well
             rr.spawn(port=VIEWER_PORT, connect=False, recording=self.rec)
             sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
         elif live[:1] == ("connect",):
             sinks.append(rr.GrpcSink(live[1]))
-        self.rec.set_sinks(*sinks, default_blueprint=blueprint())   # the file always, a viewer when asked
-        self.planned = PlannedHeight(scenario, plan)
         self.rows: dict[str, list] = {g: [] for g in gliders}      # every row; the tracks are drawn from them
         self.sent: dict[str, int] = {g: 0 for g in gliders}        # rows already sent as columns
         self.events: list[tuple[float, str]] = []
         self.flushed_at = 0.0
         self._closed = False
-        self._static(scenario, plan, air)
+        self.rec.set_sinks(*sinks, default_blueprint=blueprint())   # the file always, a viewer when asked
+        try:                                      # a failure or a signal during set-up still closes the file
+            self.planned = PlannedHeight(scenario, plan)
+            self._static(scenario, plan, air)
+        except BaseException:
+            self.close()
+            raise
 
     def _static(self, scenario, plan: Plan, air) -> None:
         rec = self.rec
@@ -119,9 +126,14 @@ class RerunRecorder:
             self.events.clear()
 
     def close(self) -> None:
+        """Send what is left and the tracks, and finish the file (Ctrl-C and SIGTERM held back meanwhile)."""
         if self._closed:
             return
         self._closed = True
+        with signals_deferred():
+            self._finish()
+
+    def _finish(self) -> None:
         try:
             self.flush()
             for glider, rows in self.rows.items():
