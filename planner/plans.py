@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from planner.ph.quintic import PHQuintic
 from planner.routes import GliderRoute, Leg, RoutePlan, Violation
 from planner.scenario import Scenario, ScenarioError
@@ -156,7 +158,7 @@ class _Reader:
         if kind is float:
             if value is None:
                 return math.inf
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
                 self.fail(f"{where}.{key}", value, "must be a number")
             return float(value)
         if not isinstance(value, kind):
@@ -244,10 +246,79 @@ def read_plan(path: str | Path, scenario: Scenario | None = None) -> Plan:
         document = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ScenarioError(path, "file", str(path), f"not a readable plan ({exc})") from None
-    plan = plan_from_dict(document, path)
+    try:
+        plan = plan_from_dict(document, path)
+    except (TypeError, ValueError, AttributeError, KeyError, OverflowError) as exc:
+        if isinstance(exc, ScenarioError):
+            raise
+        raise ScenarioError(path, "document", None, f"not a plan ({type(exc).__name__}: {exc})") from None
     if scenario is not None:
         check_plan_ids(plan, scenario, path)
+        check_plan_routes(plan, scenario, path)
     return plan
+
+
+#: How far a route's ends may be from the scenario's points (the planner puts them there exactly).
+CHAIN_TOLERANCE_M = 1.0
+
+
+def check_plan_routes(plan: Plan, scenario: Scenario, path: str | Path) -> None:
+    """A plan to fly must match the scenario: every glider exactly one visit entry and (with routes) exactly one
+    route, its legs chaining start -> the visit sequence's waypoints -> goal, each end within CHAIN_TOLERANCE_M
+    of the scenario's point, every number finite (raises ScenarioError naming file, field and value)."""
+    gliders = [g.id for g in scenario.gliders]
+    for section, ids in (("vsp.gliders", [g.id for g in plan.visits.gliders]),
+                         ("epp.gliders", [r.id for r in plan.routes.gliders] if plan.routes else None)):
+        if ids is None:
+            continue
+        for k, ident in enumerate(ids):
+            if ident not in gliders:
+                raise ScenarioError(path, f"{section}[{k}].id", ident, "unknown glider id")
+            if ids.index(ident) != k:
+                raise ScenarioError(path, f"{section}[{k}].id", ident, "duplicate glider (one entry per glider)")
+        missing = [g for g in gliders if g not in ids]
+        if missing:
+            raise ScenarioError(path, section, missing, "the scenario's glider(s) have no entry here: every "
+                                "glider needs one")
+    for k, visits in enumerate(plan.visits.gliders):
+        for name, value in (("cost_m", visits.cost_m), ("energy_m", visits.energy_m),
+                            ("thermal_energy_m", visits.thermal_energy_m)):
+            if not math.isfinite(value):
+                raise ScenarioError(path, f"vsp.gliders[{k}].{name}", value, "must be finite")
+    if plan.routes is None:
+        return
+    if not (math.isfinite(plan.routes.kappa_max) and plan.routes.kappa_max > 0):
+        raise ScenarioError(path, "epp.kappa_max", plan.routes.kappa_max, "must be a finite number > 0")
+    places = {w.id: complex(*w.at) for w in scenario.waypoints}
+    for k, route in enumerate(plan.routes.gliders):
+        _check_route(route, f"epp.gliders[{k}]", scenario.glider(route.id), plan.visits.glider(route.id), places,
+                     path)
+
+
+def _check_route(route: GliderRoute, where: str, glider, visits: GliderVisits, places: dict, path) -> None:
+    legs = route.legs
+    expected = [glider.id, *visits.sequence]
+    ids = [legs[0].start_id] + [leg.end_id for leg in legs]
+    if ids != expected:
+        raise ScenarioError(path, f"{where}.legs", ids, f"must chain {' -> '.join(expected)} (the visit sequence "
+                                                        f"of {glider.id})")
+    here = complex(*glider.start)
+    targets = [places[i] for i in visits.waypoints] + [complex(*glider.goal)]
+    for j, (leg, target) in enumerate(zip(legs, targets)):
+        ends = leg.curve.point(np.array([0.0, 1.0]))
+        length = leg.arc_length_m
+        if not (np.all(np.isfinite(ends)) and math.isfinite(length) and math.isfinite(leg.straight_line_m)):
+            raise ScenarioError(path, f"{where}.legs[{j}]", leg.end_id, "has non-finite numbers")
+        start_name = "the start of " + glider.id if j == 0 else f"the end of leg {j - 1}"
+        if abs(ends[0] - here) > CHAIN_TOLERANCE_M:
+            raise ScenarioError(path, f"{where}.legs[{j}].start", [round(float(ends[0].real), 3), round(float(ends[0].imag), 3)],
+                                f"must be within {CHAIN_TOLERANCE_M:g} m of {start_name} "
+                                f"[{here.real:g}, {here.imag:g}]")
+        if abs(ends[1] - target) > CHAIN_TOLERANCE_M:
+            raise ScenarioError(path, f"{where}.legs[{j}].end", [round(float(ends[1].real), 3), round(float(ends[1].imag), 3)],
+                                f"must be within {CHAIN_TOLERANCE_M:g} m of {leg.end_id} "
+                                f"[{target.real:g}, {target.imag:g}]")
+        here = complex(ends[1])
 
 
 def check_plan_ids(plan: Plan, scenario: Scenario, path: str | Path) -> None:

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 import os
+import re
+import signal
 import sys
 import time
 import tomllib
@@ -20,10 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.scenario import THERMAL_DEFAULTS, ScenarioError, Table, load_scenario
+from planner.scenario import NAME_PATTERN, NAME_RULE, THERMAL_DEFAULTS, ScenarioError, Table, load_scenario
+from sim.params import AircraftError, check_flyable
 from soar.summary import percent_error
 
 SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft"}
+MAX_RUNS = 10_000           # runs per sweep (samples x scenarios x aircraft): each writes a folder before any flies
+#: A re-run of a batch keeps every finished row and runs again those whose row is an error (the cause may be gone).
+RETRIED_OUTCOMES = {"error"}
 VARY_KEYS = {"thermal_strength_scale", "thermal_jitter_m", "interest_point_jitter_m", "wind_speed_mps",
              "wind_from_deg", "start_height_offset_m"}
 
@@ -43,8 +49,12 @@ def load_sweep(path: str | Path) -> dict:
     path = Path(path)
     try:
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ScenarioError(path, "file", str(path), "not UTF-8 text") from None
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(path, "file", str(path), f"cannot be read ({exc})") from None
+    if not isinstance(doc.get("vary", {}), dict):
+        raise ScenarioError(path, "vary", doc["vary"], "must be a table ([vary])")
     for key in doc:
         if key not in ("sweep", "vary"):
             raise ScenarioError(path, key, doc[key], "unknown table (expected [sweep] and [vary])")
@@ -61,14 +71,32 @@ def load_sweep(path: str | Path) -> dict:
     aircraft = sweep.get("aircraft", [None])
     if not isinstance(aircraft, list) or not all(a is None or isinstance(a, str) for a in aircraft):
         raise ScenarioError(path, "sweep.aircraft", aircraft, "must be a list of aircraft names")
+    for k, plane in enumerate(aircraft):
+        if plane is not None:
+            if not NAME_PATTERN.fullmatch(plane):
+                raise ScenarioError(path, f"sweep.aircraft[{k}]", plane, NAME_RULE)
+            try:
+                check_flyable(plane)
+            except AircraftError as exc:
+                raise ScenarioError(path, f"sweep.aircraft[{k}]", plane, str(exc)) from None
     samples = t.number("samples", minimum=1)
     if samples != int(samples):
         t.fail("samples", "must be a whole number")
+    runs = int(samples) * len(scenarios) * len(aircraft)
+    if runs > MAX_RUNS:
+        t.fail("samples", f"gives {runs} runs ({len(scenarios)} scenario(s) x {len(aircraft)} aircraft): at most "
+                          f"{MAX_RUNS} runs per sweep")
+    seed = t.number("seed", default=0.0)
+    if seed != int(seed) or not 0 <= seed < 2 ** 63:
+        t.fail("seed", "must be a whole number in [0, 2^63)")
+    name = t.text("name")
+    if not NAME_PATTERN.fullmatch(name):
+        t.fail("name", NAME_RULE)
     vary = {}
     for key, spec in doc.get("vary", {}).items():
         vary[key] = _distribution(path, key, spec)
-    return {"name": t.text("name"), "scenarios": scenarios, "samples": int(samples),
-            "seed": int(t.number("seed", default=0.0)), "aircraft": aircraft, "vary": vary}
+    return {"name": name, "scenarios": scenarios, "samples": int(samples),
+            "seed": int(seed), "aircraft": aircraft, "vary": vary}
 
 
 def _distribution(path: Path, key: str, spec) -> tuple[str, float, float]:
@@ -141,7 +169,8 @@ def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
             for sample in range(sweep["samples"]):
                 rng = np.random.default_rng([sweep["seed"], sample])
                 values = draw(sweep["vary"], rng)
-                run_id = f"{sweep['name']}-{base_path.stem}-{plane}-s{sample:03d}-seed{sweep['seed']}"
+                stem = re.sub(r"[^A-Za-z0-9._-]", "_", base_path.stem)
+                run_id = f"{sweep['name']}-{stem}-{plane}-s{sample:03d}-seed{sweep['seed']}"
                 folder = out / run_id
                 folder.mkdir(parents=True, exist_ok=True)
                 path = folder / "scenario.toml"
@@ -182,7 +211,7 @@ def run_task(task: Task) -> list[dict]:
 def _fly(task: Task) -> dict:
     from soar.mission import run_mission
 
-    return run_mission(task.scenario_path, task.folder, 0, record=task.record).summary
+    return run_mission(task.scenario_path, task.folder, 0, record=task.record, overwrite=True).summary
 
 
 # --- results ---------------------------------------------------------------------------------------------
@@ -235,7 +264,7 @@ class _Pool:
     def __init__(self, workers: int):
         from concurrent.futures import ProcessPoolExecutor
 
-        self.executor = ProcessPoolExecutor(max_workers=workers)
+        self.executor = ProcessPoolExecutor(max_workers=workers, initializer=_worker_start)
 
     def submit(self, task):
         return self.executor.submit(run_task, task)
@@ -245,8 +274,27 @@ class _Pool:
 
         return as_completed(futures)
 
-    def close(self):
-        self.executor.shutdown(wait=True, cancel_futures=True)
+    def close(self, abort: bool = False):
+        """Wait for the running tasks; ``abort`` (Ctrl-C, SIGTERM) ends the workers instead."""
+        if abort:
+            for process in list(getattr(self.executor, "_processes", {}).values()):
+                process.kill()
+        self.executor.shutdown(wait=not abort, cancel_futures=True)
+
+
+def _worker_start() -> None:
+    """A pool worker dies with the batch (Linux: PR_SET_PDEATHSIG, even when the batch is SIGKILLed) and leaves
+    Ctrl-C and SIGTERM to it (the batch ends its workers itself)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        pr_set_pdeathsig = 1
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0)
+        if os.getppid() == 1:                      # the batch died before the call: go too
+            os._exit(1)
 
 
 class _Dask:
@@ -270,7 +318,7 @@ class _Dask:
 
         return as_completed(futures)
 
-    def close(self):
+    def close(self, abort: bool = False):
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
@@ -283,11 +331,12 @@ def run_batch(sweep_path: str | Path, out: str | Path, workers: int = 1, schedul
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = results_path(out)
-    rows = read_results(path)
+    rows = [r for r in read_results(path) if r["outcome"] not in RETRIED_OUTCOMES]   # error rows run again
     done = {r["run_id"] for r in rows}
     todo = [t for t in tasks(sweep, out, record) if t.run_id not in done]
     executor = _Dask(scheduler, dask_local) if scheduler or dask_local else _Pool(workers)
     report = _Progress(len(todo) + len(done), len(done), progress)
+    aborted = True
     try:
         futures = [executor.submit(t) for t in todo]
         for future in executor.as_completed(futures):
@@ -295,8 +344,9 @@ def run_batch(sweep_path: str | Path, out: str | Path, workers: int = 1, schedul
             rows = sorted(rows + finished, key=lambda r: (r["run_id"], r["glider"]))
             write_results(rows, path)
             report.step(finished)
+        aborted = False
     finally:
-        executor.close()
+        executor.close(abort=aborted)
         report.close()
     from soar.batch_report import write_batch_report
 

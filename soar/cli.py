@@ -4,8 +4,9 @@ Exit status: 0 success, 1 ``soar check``/``soar report`` found damaged or missin
 naming file, field and value; also an output that cannot be written, a problem too large for the solver, an
 output folder holding an earlier run without ``--overwrite``), 3 no feasible plan (no joint visitation plan, or
 a PH route that breaks a constraint; the plan file is written in the second case), 4 a flight that did not reach
-its goal (``soar fly``; every file is written all the same) and, for ``soar batch``, some run that failed or did
-not reach its goal, 70 an internal error (a bug: one line, the traceback with COOPSOAR_DEBUG=1), 130 Ctrl-C,
+its goal (``soar fly``; every file is written all the same), 5 some ``soar batch`` run failed (an error row,
+run again by the same command; landing out is a result, not a failure), 70 an internal error (a bug: one line,
+the traceback with COOPSOAR_DEBUG=1), 130 Ctrl-C,
 143 SIGTERM (one line each; the recordings are closed first).
 """
 from __future__ import annotations
@@ -29,6 +30,7 @@ EXIT_DAMAGED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
 EXIT_FLIGHT_FAILED = 4
+EXIT_RUNS_FAILED = 5
 EXIT_INTERNAL = 70
 BAD_INPUT = (ScenarioError, AircraftError, PolarError, ProblemTooLarge)
 
@@ -82,7 +84,12 @@ def _batch(args: argparse.Namespace) -> int:
     rows = read_results(path)
     runs = {r["run_id"] for r in rows}
     ok = {r["run_id"] for r in rows} - {r["run_id"] for r in rows if r["outcome"] != "goal"}
+    failed = {r["run_id"] for r in rows if r["outcome"] == "error"}
     print(f"{len(ok)}/{len(runs)} runs with every glider at its goal; wrote {path}")
+    if failed:
+        print(f"error: {len(failed)}/{len(runs)} runs failed (their rows hold the error; the same command runs them "
+              f"again), e.g. {sorted(failed)[0]}", file=sys.stderr)
+        return EXIT_RUNS_FAILED
     return 0
 
 
