@@ -2,9 +2,11 @@
 planned routes, flown tracks, glider poses), time series of height (planned and flown), energy error, airspeed,
 bank and climb rate, height against planned arc length, and the event log.
 
-Rows are buffered and sent with ``send_columns`` (per-call ``log`` would cost more than the flight): once at
-the end when only saving (each ``send_columns`` call costs milliseconds, and flushing every 10 s of flight
-doubled the run time), every LIVE_FLUSH_S simulated seconds when streaming to a viewer. One RecordingStream per
+Rows are buffered and sent with ``send_columns`` (per-call ``log`` would cost more than the flight), only the
+rows not sent yet: every SAVE_FLUSH_S (10) simulated seconds when saving, each batch pushed to the file at once,
+so that a SIGKILL loses at most that interval of rows (measured on the demo: ~5 % more run time, within the
+noise of the shared machine, and a 40 % larger file), every LIVE_FLUSH_S simulated seconds when streaming to a
+viewer. One RecordingStream per
 mission, its id derived from scenario, seed and glider set, no wall-clock timeline: the same run gives the same recording.
 """
 from __future__ import annotations
@@ -98,6 +100,15 @@ class RerunRecorder:
         if record.t - self.flushed_at >= self.flush_every:
             self.flushed_at = record.t
             self.flush()
+            self._sync()
+
+    def _sync(self) -> None:
+        """Push what was sent through Rerun's batcher to the file now (it would otherwise sit in memory for up to
+        its flush tick, and a SIGKILL would lose it); a live sink is not waited for."""
+        try:
+            self.rec.flush(timeout_sec=0.0 if self.flush_every == LIVE_FLUSH_S else 5.0)
+        except Exception:                 # a slow sink: the rows are still queued, and the final flush waits
+            pass
 
     def event(self, glider: str, event: dict) -> None:
         self.events.append((event["t"], f"{glider} {event['type']}: {event_text(event)}"))

@@ -1,0 +1,147 @@
+"""Fuzz: hypothesis mutates valid scenario and sweep files — types, ranges, missing and unknown keys, encodings,
+torn bytes — and ``soar plan`` (scenarios) or the sweep reader must answer exit 0, 2 or 3 with at most one line on
+stderr, never a traceback. Bounded (a few hundred examples, derandomised by conftest.py); nothing is flown."""
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import tomllib
+from pathlib import Path
+
+import tomli_w
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from planner.scenario import ScenarioError
+from soar.batch import load_sweep
+from soar.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+BASE = tomllib.loads((ROOT / "runs" / "checks" / "one_thermal.toml").read_text())
+SWEEP = tomllib.loads((ROOT / "runs" / "sweeps" / "ci-smoke.toml").read_text())
+
+odd_floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(
+    [0.0, -0.0, -1.0, 1e-300, 1e308, -1e308, 89.999, 90.0, 75.0, 75.0001, 6000.0, 15000.0, 15000.1, 1e7]))
+odd_values = st.one_of(
+    odd_floats, st.integers(-(2 ** 70), 2 ** 70), st.booleans(), st.text(max_size=20),
+    st.sampled_from(["", "../../x", "/abs", "a\x00b", ".hidden", "goal", "gaussian", "allen", "turn-aware"]),
+    st.lists(odd_floats, max_size=3), st.dictionaries(st.text(max_size=5), odd_floats, max_size=2), st.just([]))
+
+
+def paths(doc, prefix=()):
+    """Every (path, value) of a TOML document, tables and arrays of tables walked into."""
+    for key, value in doc.items():
+        yield prefix + (key,), value
+        if isinstance(value, dict):
+            yield from paths(value, prefix + (key,))
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            for i, item in enumerate(value):
+                yield from paths(item, prefix + (key, i))
+
+
+def copy(doc):
+    return tomllib.loads(tomli_w.dumps(doc))
+
+
+def set_at(doc, path, value, delete=False):
+    target = doc
+    for step in path[:-1]:
+        target = target[step]
+    if delete:
+        del target[path[-1]]
+    else:
+        target[path[-1]] = value
+
+
+@st.composite
+def mutated(draw, base):
+    """A valid document with one to three edits: a value replaced, a key deleted or an unknown one added."""
+    doc = copy(base)
+    for _ in range(draw(st.integers(1, 3))):
+        where = list(paths(doc))
+        if not where:
+            break
+        path, _ = draw(st.sampled_from(where))
+        action = draw(st.sampled_from(["replace", "replace", "replace", "delete", "add"]))
+        if action == "delete":
+            set_at(doc, path, None, delete=True)
+        elif action == "add":
+            set_at(doc, path[:-1] + (draw(st.sampled_from(["typo", "x_m", "id"])),), draw(odd_values))
+        else:
+            set_at(doc, path, draw(odd_values))
+    return doc
+
+
+def to_bytes(doc) -> bytes:
+    """TOML text of the document; values TOML cannot hold (NaN in some writers) fall back to repr lines."""
+    try:
+        return tomli_w.dumps(doc).encode()
+    except (TypeError, ValueError):
+        return repr(doc).encode()
+
+
+@st.composite
+def damaged_bytes(draw, base):
+    """A valid file's bytes, cut short, with bytes replaced, or re-encoded."""
+    data = tomli_w.dumps(base).encode()
+    how = draw(st.sampled_from(["cut", "flip", "latin1", "utf16", "nul"]))
+    if how == "cut":
+        return data[:draw(st.integers(0, len(data)))]
+    if how == "flip":
+        i = draw(st.integers(0, len(data) - 1))
+        return data[:i] + bytes([draw(st.integers(0, 255))]) + data[i + 1:]
+    if how == "latin1":
+        return data.replace(b'"', b'"\xe9', 1)
+    if how == "utf16":
+        return data.decode().encode("utf-16")
+    return data.replace(b"\n", b"\x00\n", 1)
+
+
+def run_plan(tmp: Path, data: bytes) -> tuple[int, str]:
+    path = tmp / "s.toml"
+    path.write_bytes(data)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["plan", str(path), "-o", str(tmp / "p.json")])
+    return code, err.getvalue()
+
+
+def check_answer(code: int, err: str) -> None:
+    assert code in (0, 2, 3), (code, err)
+    assert "Traceback" not in err and "internal error" not in err, err
+    if code == 2:
+        assert len(err.strip().splitlines()) == 1, err
+
+
+FUZZ = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                                         HealthCheck.too_slow])
+
+
+@FUZZ
+@given(doc=mutated(BASE))
+def test_mutated_scenarios_plan_or_fail_cleanly(tmp_path, doc):
+    check_answer(*run_plan(tmp_path, to_bytes(doc)))
+
+
+@settings(FUZZ, max_examples=100)
+@given(data=damaged_bytes(BASE))
+def test_damaged_scenario_bytes_plan_or_fail_cleanly(tmp_path, data):
+    check_answer(*run_plan(tmp_path, data))
+
+
+@settings(FUZZ, max_examples=150)
+@given(doc=mutated(SWEEP))
+def test_mutated_sweeps_read_or_fail_cleanly(tmp_path, doc):
+    doc = dict(doc)
+    sweep = doc.get("sweep")
+    if isinstance(sweep, dict) and isinstance(sweep.get("base"), str) and not sweep["base"].startswith("/"):
+        sweep["base"] = str(ROOT / "runs" / "sweeps" / sweep["base"])
+    path = tmp_path / "sweep.toml"
+    path.write_bytes(to_bytes(doc))
+    try:
+        result = load_sweep(path)
+    except ScenarioError as exc:
+        assert len(str(exc).splitlines()) == 1
+        return
+    assert 1 <= result["samples"] and all(math.isfinite(v) for spec in result["vary"].values() for v in spec[1:])
