@@ -550,4 +550,6 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(path, "file", str(path), "not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(path, "toml", None, f"not valid TOML ({exc})") from None
+    except ValueError as exc:                       # a NUL in the path
+        raise ScenarioError(path, "file", str(path), f"cannot be read ({exc})") from None
     return parse_scenario(doc, path)

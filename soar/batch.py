@@ -63,14 +63,15 @@ def load_sweep(path: str | Path) -> dict:
     if ("base" in sweep) == ("scenarios" in sweep):
         raise ScenarioError(path, "sweep.base|scenarios", None, "give exactly one of base and scenarios")
     files = [sweep["base"]] if "base" in sweep else sweep["scenarios"]
-    if not isinstance(files, list) or not files or not all(isinstance(f, str) for f in files):
+    if not isinstance(files, list) or not files or not all(isinstance(f, str) and f and "\x00" not in f
+                                                            for f in files):
         raise ScenarioError(path, "sweep.scenarios", files, "must be a list of scenario paths")
     scenarios = [(path.parent / f).resolve() for f in files]
     for f in scenarios:
         load_scenario(f)                                   # a bad base is a bad input, not a failed run
     aircraft = sweep.get("aircraft", [None])
-    if not isinstance(aircraft, list) or not all(a is None or isinstance(a, str) for a in aircraft):
-        raise ScenarioError(path, "sweep.aircraft", aircraft, "must be a list of aircraft names")
+    if not isinstance(aircraft, list) or not aircraft or not all(a is None or isinstance(a, str) for a in aircraft):
+        raise ScenarioError(path, "sweep.aircraft", aircraft, "must be a non-empty list of aircraft names")
     for k, plane in enumerate(aircraft):
         if plane is not None:
             if not NAME_PATTERN.fullmatch(plane):

@@ -62,9 +62,15 @@ def mutated(draw, base):
         where = list(paths(doc))
         if not where:
             break
-        path, _ = draw(st.sampled_from(where))
-        action = draw(st.sampled_from(["replace", "replace", "replace", "delete", "add"]))
-        if action == "delete":
+        path, value = draw(st.sampled_from(where))
+        action = draw(st.sampled_from(["replace", "replace", "scale", "scale", "delete", "add"]))
+        if action == "scale":                   # a plausible value: the planner itself runs (exit 0 or 3)
+            factor = draw(st.floats(0.05, 4.0))
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                set_at(doc, path, value * factor)
+            elif isinstance(value, list) and all(isinstance(v, (int, float)) for v in value):
+                set_at(doc, path, [v * factor for v in value])
+        elif action == "delete":
             set_at(doc, path, None, delete=True)
         elif action == "add":
             set_at(doc, path[:-1] + (draw(st.sampled_from(["typo", "x_m", "id"])),), draw(odd_values))
