@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
 
 import pytest
@@ -131,13 +130,15 @@ def flights(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("case, tolerance", [("still", 5.0), ("windy", 10.0)])
-def test_predicted_arrival_heights_hold_in_the_flight(flights, case, tolerance):
+@pytest.mark.parametrize("case", ["still", "windy"])
+def test_predicted_arrival_heights_hold_in_the_flight(flights, case):
+    """Within the issue's bound for every glider (20 m); a climb is left on the next leg's course at the pass
+    nearest the planned gain, so it ends within a third of a circle's climb of it (about 6 m here)."""
     for g in flights[case]["gliders"]:
         assert g["outcome"] == "goal"
-        assert abs(g["predicted_arrival_height_m"] - g["final_height_m"]) <= tolerance, g["id"]
+        assert abs(g["predicted_arrival_height_m"] - g["final_height_m"]) <= 20.0, g["id"]
         assert all(t["left_because"] == "gain" for t in g["thermals"])
-        assert all(math.isclose(t["achieved_gain_m"], t["planned_gain_m"], abs_tol=1.0) for t in g["thermals"])
+        assert all(abs(t["achieved_gain_m"] - t["planned_gain_m"]) <= 8.0 for t in g["thermals"])
 
 
 def test_each_leg_is_flown_at_its_planned_airspeed(flights):

@@ -2,13 +2,16 @@
 planned routes, flown tracks, glider poses), time series of height (planned and flown), energy error, airspeed,
 bank and climb rate, height against planned arc length, and the event log.
 
-Rows are buffered and sent with ``send_columns`` (per-call ``log`` would cost more than the flight): once at
-the end when only saving (each ``send_columns`` call costs milliseconds, and flushing every 10 s of flight
-doubled the run time), every LIVE_FLUSH_S simulated seconds when streaming to a viewer. One RecordingStream per
+Rows are buffered and sent with ``send_columns`` (per-call ``log`` would cost more than the flight), only the
+rows not sent yet: every SAVE_FLUSH_S (10) simulated seconds when saving, each batch pushed to the file at once,
+so that a SIGKILL loses at most that interval of rows (measured on the demo: ~5 % more run time, within the
+noise of the shared machine, and a 40 % larger file), every LIVE_FLUSH_S simulated seconds when streaming to a
+viewer. One RecordingStream per
 mission, its id derived from scenario, seed and glider set, no wall-clock timeline: the same run gives the same recording.
 """
 from __future__ import annotations
 
+import os
 import uuid
 from pathlib import Path
 
@@ -18,9 +21,11 @@ import rerun.blueprint as rrb
 
 from planner.plans import Plan
 from sim.records import RECORD_FIELDS, FlightRecord
+from soar.record import signals_deferred
 from soar.record.common import PlannedHeight, event_text, planned_route_3d, thermal_cylinder
 
 LIVE_FLUSH_S = 5.0
+SAVE_FLUSH_S = float(os.environ.get("COOPSOAR_RRD_FLUSH_S", "10.0"))   # simulated seconds a SIGKILL may lose
 VIEWER_PORT = 9876
 SERIES = ("height", "planned_height", "energy_error", "airspeed", "bank", "climb")
 COLUMN = {name: k for k, name in enumerate(RECORD_FIELDS)}
@@ -47,21 +52,25 @@ class RerunRecorder:
         self.rec.set_log_time_enabled(False)
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.flush_every = LIVE_FLUSH_S if live else float("inf")
+        self.flush_every = LIVE_FLUSH_S if live else SAVE_FLUSH_S
         sinks = [rr.FileSink(str(self.path))]
         if live[:1] == ("spawn",):                       # a viewer of our own, then stream to it as well
             rr.spawn(port=VIEWER_PORT, connect=False, recording=self.rec)
             sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
         elif live[:1] == ("connect",):
             sinks.append(rr.GrpcSink(live[1]))
-        self.rec.set_sinks(*sinks, default_blueprint=blueprint())   # the file always, a viewer when asked
-        self.planned = PlannedHeight(scenario, plan)
         self.rows: dict[str, list] = {g: [] for g in gliders}      # every row; the tracks are drawn from them
         self.sent: dict[str, int] = {g: 0 for g in gliders}        # rows already sent as columns
         self.events: list[tuple[float, str]] = []
         self.flushed_at = 0.0
         self._closed = False
-        self._static(scenario, plan, air)
+        self.rec.set_sinks(*sinks, default_blueprint=blueprint())   # the file always, a viewer when asked
+        try:                                      # a failure or a signal during set-up still closes the file
+            self.planned = PlannedHeight(scenario, plan)
+            self._static(scenario, plan, air)
+        except BaseException:
+            self.close()
+            raise
 
     def _static(self, scenario, plan: Plan, air) -> None:
         rec = self.rec
@@ -91,6 +100,15 @@ class RerunRecorder:
         if record.t - self.flushed_at >= self.flush_every:
             self.flushed_at = record.t
             self.flush()
+            self._sync()
+
+    def _sync(self) -> None:
+        """Push what was sent through Rerun's batcher to the file now (it would otherwise sit in memory for up to
+        its flush tick, and a SIGKILL would lose it); a live sink is not waited for."""
+        try:
+            self.rec.flush(timeout_sec=0.0 if self.flush_every == LIVE_FLUSH_S else 5.0)
+        except Exception:                 # a slow sink: the rows are still queued, and the final flush waits
+            pass
 
     def event(self, glider: str, event: dict) -> None:
         self.events.append((event["t"], f"{glider} {event['type']}: {event_text(event)}"))
@@ -119,9 +137,14 @@ class RerunRecorder:
             self.events.clear()
 
     def close(self) -> None:
+        """Send what is left and the tracks, and finish the file (Ctrl-C and SIGTERM held back meanwhile)."""
         if self._closed:
             return
         self._closed = True
+        with signals_deferred():
+            self._finish()
+
+    def _finish(self) -> None:
         try:
             self.flush()
             for glider, rows in self.rows.items():
