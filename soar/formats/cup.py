@@ -1,0 +1,126 @@
+"""SeeYou CUP waypoint files, read and written with aerofiles, and their points in the scenario's local frame.
+
+Why CUP: pilots keep turnpoints in it (SeeYou, XCSoar, LXNav), so a scenario can name its points from such a
+file (``[scenario] waypoints = "file.cup"``, ``waypoint = "NAME"``) instead of giving local metres.
+
+CUP stores thousandths of a minute: a point moves by up to 0.93 m in latitude and 0.74 m in longitude at 37°
+(0.5e-3 minute) when it goes through a file. Coordinates are rounded onto that grid here before aerofiles
+formats them, because its formatter prints ``60.000`` minutes for values just below a whole degree.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable, NamedTuple
+
+import pymap3d
+from aerofiles.errors import ParserError
+from aerofiles.seeyou import Reader, Writer
+from aerofiles.seeyou.common import WaypointStyle
+
+#: CUP style of each kind of scenario point (CUP has no thermal style: a cooling tower is the classic trigger)
+STYLE_OF_KIND = {"interest_point": WaypointStyle.NORMAL, "thermal": WaypointStyle.COOL_TOWER,
+                 "start": WaypointStyle.GLIDERSITE, "goal": WaypointStyle.AIRFIELD_GRASS}
+
+
+class CupError(ValueError):
+    """A CUP file that cannot serve a scenario: unreadable, a duplicate name, or a name that is not there.
+    The message is one line naming the file, for the CLI's exit status 2."""
+
+
+class CupPoint(NamedTuple):
+    name: str
+    code: str
+    lat: float
+    lon: float
+    elevation_m: float
+    style: int = WaypointStyle.NORMAL
+
+
+def read_cup(path) -> dict[str, tuple[float, float, float]]:
+    """``{name: (lat, lon, elevation_m)}`` of a CUP file's waypoints (its task section is ignored).
+
+    Elevations in feet are converted; a missing elevation is 0. A repeated name is an error: a scenario that
+    names it could not say which point it means.
+    """
+    path = Path(path)
+    try:
+        with open(path, encoding="utf-8-sig", newline="") as fp:
+            waypoints = Reader().read(fp)["waypoints"]
+    except (OSError, ParserError, ValueError, IndexError) as error:
+        raise CupError(f"{path}: cannot read the CUP file: {error}") from error
+    points: dict[str, tuple[float, float, float]] = {}
+    for w in waypoints:
+        if w["name"] in points:
+            raise CupError(f"{path}: waypoint name {w['name']!r} appears more than once")
+        points[w["name"]] = (w["latitude"], w["longitude"], _metres(w["elevation"]))
+    return points
+
+
+def _metres(elevation: dict) -> float:
+    value = elevation.get("value")
+    if value is None:
+        return 0.0
+    return value * 0.3048 if (elevation.get("unit") or "m").lower() == "ft" else value
+
+
+def _on_grid(value: float) -> float:
+    """The coordinate rounded to a thousandth of a minute, the CUP precision."""
+    return round(value * 60000.0) / 60000.0
+
+
+def write_cup(path, points: list[CupPoint | tuple]) -> Path:
+    """Write ``(name, code, lat, lon, elevation_m, style)`` points as a CUP file (style: a ``WaypointStyle``)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    seen: set[str] = set()
+    with open(path, "wb") as fp:
+        writer = Writer(fp)
+        for p in map(lambda q: CupPoint(*q), points):
+            if p.name in seen or '"' in p.name + p.code:
+                raise CupError(f"{path}: waypoint name {p.name!r} is repeated or has a double quote")
+            seen.add(p.name)
+            writer.write_waypoint(p.name, p.code, "", _on_grid(p.lat), _on_grid(p.lon),
+                                  elevation=(round(p.elevation_m, 1), "m"), style=int(p.style))
+    return path
+
+
+def resolve_waypoints(cup_points: dict[str, tuple[float, float, float]],
+                      origin_lat_lon: tuple[float, float]) -> dict[str, tuple[float, float]]:
+    """Each CUP point in the local frame: ``{name: (x east, y north)}`` in metres around the scenario origin.
+
+    pymap3d's exact ENU (the same ellipsoid as ``sim.geodesy.LocalFrame.to_geodetic``), heights ignored: the
+    scenario is planar.
+    """
+    lat0, lon0 = origin_lat_lon
+    out = {}
+    for name, (lat, lon, _) in cup_points.items():
+        east, north, _ = pymap3d.geodetic2enu(lat, lon, 0.0, lat0, lon0, 0.0)
+        out[name] = (float(east), float(north))
+    return out
+
+
+def lookup(resolved: dict[str, tuple[float, float]], name: str, path, where: str) -> tuple[float, float]:
+    """The local point of ``name``, or a one-line error naming the scenario file, the field and the name."""
+    try:
+        return resolved[name]
+    except KeyError:
+        raise CupError(f"{path}: {where}: waypoint {name!r} is not in the CUP file") from None
+
+
+def scenario_points(scenario, to_geodetic: Callable[[float, float, float], tuple[float, float, float]],
+                    elevation_m: float = 0.0) -> list[CupPoint]:
+    """The points of a scenario (``planner.scenario.Scenario``) as CUP points, for ``soar export-waypoints``.
+
+    Names are the scenario ids, and ``<glider>-start`` / ``<glider>-goal`` for the gliders' ends, so that the
+    file can be named back from the same scenario with ``waypoint = "NAME"``.
+    """
+    def point(name, kind, xy):
+        lat, lon, _ = to_geodetic(float(xy[0]), float(xy[1]), 0.0)
+        return CupPoint(name, name[:8], lat, lon, elevation_m, STYLE_OF_KIND[kind])
+
+    out = []
+    for g in scenario.gliders:
+        out += [point(f"{g.id}-start", "start", g.start), point(f"{g.id}-goal", "goal", g.goal)]
+    out += [point(p.id, "interest_point", p.at) for p in scenario.interest_points]
+    out += [point(t.id, "thermal", t.at) for t in scenario.thermals]
+    return out
