@@ -9,8 +9,9 @@ formats them, because its formatter prints ``60.000`` minutes for values just be
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import pymap3d
 from aerofiles.errors import ParserError
@@ -75,7 +76,7 @@ def write_cup(path, points: list[CupPoint | tuple]) -> Path:
     seen: set[str] = set()
     with open(path, "wb") as fp:
         writer = Writer(fp)
-        for p in map(lambda q: CupPoint(*q), points):
+        for p in (CupPoint(*q) for q in points):
             if p.name in seen or '"' in p.name + p.code:
                 raise CupError(f"{path}: waypoint name {p.name!r} is repeated or has a double quote")
             seen.add(p.name)

@@ -102,7 +102,7 @@ def write_igc(path, *, glider_id: str, aircraft: str, date: datetime.date = DEFA
         for k, t in enumerate(seconds):
             (la, lad), (lo, lod) = split_coordinate(lat[k]), split_coordinate(lon[k])
             writer.write_fix(_time_of_day(date, start_time_s, t), latitude=la, longitude=lo, valid=True,
-                             pressure_alt=int(round(p_alt[k])), gps_alt=int(round(g_alt[k])), extensions=[lad, lod])
+                             pressure_alt=round(float(p_alt[k])), gps_alt=round(float(g_alt[k])), extensions=[lad, lod])
     return path
 
 
@@ -130,3 +130,33 @@ def read_igc_fixes(path, start_time_s: float = DEFAULT_START_TIME_S) -> dict[str
         out["pressure_alt_m"].append(f["pressure_alt"])
         out["gnss_alt_m"].append(f["gps_alt"])
     return {k: np.asarray(v, dtype=float) for k, v in out.items()}
+
+
+def task_points(scenario, sequence: list[str], glider_id: str, to_geodetic) -> list[tuple[str, float, float]]:
+    """``(name, lat, lon)`` of a glider's start, its planned waypoints (VSP sequence) and its goal."""
+    glider = next(g for g in scenario.gliders if g.id == glider_id)
+    where = {p.id: p.at for p in (*scenario.interest_points, *scenario.thermals)} | {"goal": glider.goal}
+    named = [(f"{glider_id}-start", glider.start)] + [(n, where[n]) for n in sequence]
+    return [(name, *to_geodetic(float(x), float(y), 0.0)[:2]) for name, (x, y) in named]
+
+
+def write_run_igc(out_dir, scenario, document: dict, tracks: dict[str, dict[str, np.ndarray]],
+                  origin_elevation_m: float = 0.0, date: datetime.date = DEFAULT_DATE) -> list[Path]:
+    """``DIR/igc/<glider>.igc`` for every flown glider of a run: the ``soar fly`` hook.
+
+    ``tracks`` is ``sim.tracks.read_tracks`` (or the flights' records): ``t``, ``lat_deg``, ``lon_deg``,
+    ``height_m``. Heights above ground become altitudes above the origin elevation.
+    """
+    from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
+
+    frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
+    sequences = {g["id"]: g["sequence"] for g in document["vsp"]["gliders"]}
+    written = []
+    for glider_id, track in tracks.items():
+        altitude = origin_elevation_m + track["height_m"]
+        written.append(write_igc(
+            Path(out_dir) / "igc" / f"{glider_id}.igc", glider_id=glider_id, aircraft=scenario.aircraft,
+            date=date, times_s=track["t"], lat_deg=track["lat_deg"], lon_deg=track["lon_deg"],
+            pressure_alt_m=altitude, gnss_alt_m=altitude,
+            task=task_points(scenario, sequences[glider_id], glider_id, frame.to_geodetic)))
+    return written

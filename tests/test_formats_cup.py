@@ -1,0 +1,103 @@
+"""SeeYou CUP files: round trips through aerofiles, errors, and a scenario named from a CUP file."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from aerofiles.seeyou.common import WaypointStyle
+from demo_run import RUNS
+
+from planner.plan import plan_scenario
+from planner.scenario import load_scenario
+from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
+from soar.formats.cup import (
+    CupError,
+    CupPoint,
+    lookup,
+    read_cup,
+    resolve_waypoints,
+    scenario_points,
+    write_cup,
+)
+
+#: half a thousandth of a minute of latitude and of longitude at 36.6°, combined: the CUP rounding
+CUP_ROUNDING_M = float(np.hypot(0.5e-3 / 60 * 111_000, 0.5e-3 / 60 * 111_000 * np.cos(np.radians(36.62))))
+
+
+def test_round_trip_keeps_names_styles_and_positions(tmp_path):
+    points = [CupPoint("Meiersberg", "MEIER", 51.1224, 6.41275, 162.0, WaypointStyle.MOUNTAIN_TOP),
+              CupPoint("South West", "SW", -33.999999, -70.000001, 512.5, WaypointStyle.NORMAL),
+              CupPoint("Equator, comma", "EQ", 0.0, 179.99999, 0.0, WaypointStyle.COOL_TOWER)]
+    path = write_cup(tmp_path / "p.cup", points)
+    back = read_cup(path)
+    assert list(back) == [p.name for p in points]
+    for p in points:
+        lat, lon, elevation = back[p.name]
+        assert abs(lat - p.lat) <= 0.5e-3 / 60 + 1e-12 and abs(lon - p.lon) <= 0.5e-3 / 60 + 1e-12
+        assert elevation == pytest.approx(p.elevation_m, abs=0.05)
+    assert "3400.000S" in path.read_text()          # not 3359.99...: just below a degree rounds up cleanly
+
+
+def test_scenario_export_resolves_back_to_local_metres(tmp_path):
+    scenario = load_scenario(RUNS / "demo.toml")
+    frame = LocalFrame(*DEFAULT_ORIGIN)
+    path = write_cup(tmp_path / "demo.cup", scenario_points(scenario, frame.to_geodetic))
+    local = resolve_waypoints(read_cup(path), DEFAULT_ORIGIN)
+    expected = {p.id: p.at for p in (*scenario.interest_points, *scenario.thermals)}
+    expected |= {f"{g.id}-start": g.start for g in scenario.gliders} | {f"{g.id}-goal": g.goal for g in scenario.gliders}
+    assert set(local) == set(expected)
+    for name, (x, y) in expected.items():
+        assert np.hypot(local[name][0] - x, local[name][1] - y) <= CUP_ROUNDING_M, name
+
+
+def test_a_scenario_named_from_cup_plans_like_the_one_in_metres(tmp_path):
+    """The acceptance check on the planner: same sequences, arc lengths within the CUP rounding per leg."""
+    scenario = load_scenario(RUNS / "demo.toml")
+    path = write_cup(tmp_path / "demo.cup", scenario_points(scenario, LocalFrame(*DEFAULT_ORIGIN).to_geodetic))
+    local = resolve_waypoints(read_cup(path), DEFAULT_ORIGIN)
+    named = dataclasses.replace(
+        scenario,
+        gliders=tuple(dataclasses.replace(g, start=local[f"{g.id}-start"], goal=local[f"{g.id}-goal"])
+                      for g in scenario.gliders),
+        interest_points=tuple(dataclasses.replace(p, at=local[p.id]) for p in scenario.interest_points),
+        thermals=tuple(dataclasses.replace(t, at=local[t.id]) for t in scenario.thermals))
+    a, b = plan_scenario(scenario), plan_scenario(named)
+    assert [g["sequence"] for g in a["vsp"]["gliders"]] == [g["sequence"] for g in b["vsp"]["gliders"]]
+    for ga, gb in zip(a["epp"]["gliders"], b["epp"]["gliders"]):
+        assert gb["feasible"] and len(ga["legs"]) == len(gb["legs"])
+        for la, lb in zip(ga["legs"], gb["legs"]):
+            assert lb["arc_length_m"] == pytest.approx(la["arc_length_m"], abs=4 * CUP_ROUNDING_M)
+
+
+def test_duplicate_names_and_missing_names_are_one_line_errors(tmp_path):
+    path = tmp_path / "dup.cup"
+    path.write_text('name,code,country,lat,lon,elev,style,rwdir,rwlen,freq,desc\r\n'
+                    '"A","A",,3637.200N,11601.200W,0.0m,1,,,,\r\n"A","A2",,3637.300N,11601.200W,0.0m,1,,,,\r\n')
+    with pytest.raises(CupError, match=r"dup.cup: waypoint name 'A' appears more than once"):
+        read_cup(path)
+    with pytest.raises(CupError, match="repeated"):
+        write_cup(tmp_path / "w.cup", [("A", "A", 1.0, 1.0, 0.0, 1), ("A", "B", 2.0, 2.0, 0.0, 1)])
+    good = write_cup(tmp_path / "g.cup", [("A", "A", 36.62, -116.02, 0.0, 1)])
+    resolved = resolve_waypoints(read_cup(good), DEFAULT_ORIGIN)
+    with pytest.raises(CupError) as error:
+        lookup(resolved, "B", "s.toml", "interest_point[2].waypoint")
+    assert str(error.value) == "s.toml: interest_point[2].waypoint: waypoint 'B' is not in the CUP file"
+    assert "\n" not in str(error.value)
+
+
+def test_unreadable_file_is_a_cup_error(tmp_path):
+    bad = tmp_path / "bad.cup"
+    bad.write_text('name,code,country,lat,lon,elev,style,rwdir,rwlen,freq,desc\r\n"A","A",,9999.999X,1,0m,1,,,,\r\n')
+    with pytest.raises(CupError, match="bad.cup: cannot read"):
+        read_cup(bad)
+    with pytest.raises(CupError, match="cannot read"):
+        read_cup(tmp_path / "missing.cup")
+
+
+def test_feet_and_missing_elevations(tmp_path):
+    path = tmp_path / "ft.cup"
+    path.write_text('name,code,country,lat,lon,elev,style,rwdir,rwlen,freq,desc\r\n'
+                    '"F","F",,3637.200N,11601.200W,1000ft,1,,,,\r\n"N","N",,3637.300N,11601.200W,,1,,,,\r\n')
+    points = read_cup(path)
+    assert points["F"][2] == pytest.approx(304.8) and points["N"][2] == 0.0
