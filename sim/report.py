@@ -275,37 +275,76 @@ def _intro(scenario: Scenario, summary: dict) -> str:
 
 
 def _markdown(scenario: Scenario, summary: dict, sections: list[dict]) -> str:
-    out = [f"# Energy report: {scenario.name}", "", _intro(scenario, summary), "",
-           _md_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), "", "![map](report_map.png)", ""]
+    """Summary (table and each glider's verdict) first, then the pictures, then each glider's tables."""
+    out = [f"# Energy report: {scenario.name}", "", _intro(scenario, summary), "", "## Summary", "",
+           _md_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), ""]
     for g, s in zip(summary["gliders"], sections):
-        out += [f"## Glider {g['id']}", "", f"**Verdict:** {s['verdict']}.", "",
-                f"Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % of the flown air-relative cruise loss; "
-                f"thesis model: {s['thesis_cruise_err_pct']:+.1f} %.", "",
-                f"![height](report_height_{g['id']}.png)", "", "### Legs", "", _md_table(s["legs"], LEG_COLUMNS), "",
+        out += [f"- {g['id']}: **Verdict:** {s['verdict']}. Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % "
+                f"of the flown air-relative cruise loss; thesis model: {s['thesis_cruise_err_pct']:+.1f} %."]
+    out += ["", "## Map and height profiles", "", "![map](report_map.png)", ""]
+    out += [f"![height {g['id']}](report_height_{g['id']}.png)" for g in summary["gliders"]]
+    for g, s in zip(summary["gliders"], sections):
+        out += ["", f"## Glider {g['id']}", "", "### Legs", "", _md_table(s["legs"], LEG_COLUMNS), "",
                 "### Thermals", "", _md_table(g["thermals"], THERMAL_COLUMNS) if g["thermals"] else "none", "",
                 "### Causes of the difference from the thesis prediction (m of height)", "",
-                "\n".join(f"- {k}: {v:+.1f}" for k, v in s["causes"].items()), ""]
-    return "\n".join(out)
+                "\n".join(f"- {k}: {v:+.1f}" for k, v in s["causes"].items())]
+    return "\n".join(out) + "\n"
+
+
+#: laptop-first (1366x768): one readable column, pictures side by side when they fit, wide tables scroll
+STYLE = ("*{box-sizing:border-box}body{font:15px/1.45 system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;"
+         "color:#1d232b;background:#f6f7f9;margin:0}main{max-width:1320px;margin:0 auto;padding:18px 24px 40px}"
+         "h1{font-size:26px;margin:0 0 4px}h2{font-size:20px;margin:28px 0 10px;border-bottom:2px solid #dde1e7;"
+         "padding-bottom:4px}h3{font-size:16px;margin:18px 0 6px}.intro{color:#4a5563;margin:0 0 12px;max-width:90ch}"
+         ".cards{display:grid;grid-template-columns:repeat(auto-fit,minmax(280px,1fr));gap:12px;margin:10px 0}"
+         ".card{background:#fff;border:1px solid #dde1e7;border-left:6px solid #2e9d57;border-radius:6px;"
+         "padding:10px 14px}.card.bad{border-left-color:#c8382c}.card h3{margin:0 0 4px}.card .big{font-size:22px;"
+         "font-weight:600;margin:2px 0}.card p{margin:4px 0}.figs{display:grid;grid-template-columns:"
+         "repeat(auto-fit,minmax(540px,1fr));gap:14px}figure{margin:0;background:#fff;border:1px solid #dde1e7;"
+         "border-radius:6px;padding:8px}figcaption{font-size:13px;color:#4a5563;margin-top:4px}"
+         "img{display:block;max-width:100%;height:auto;margin:0 auto}.scroll{overflow-x:auto;max-width:100%;"
+         "background:#fff;border:1px solid #dde1e7;border-radius:6px;margin:6px 0 10px}"
+         "table{border-collapse:collapse;font-size:13px;font-variant-numeric:tabular-nums}td{white-space:nowrap}"
+         "td,th{border-bottom:1px solid #e6e9ee;padding:4px 7px;text-align:right}th{background:#eef1f5;"
+         "vertical-align:bottom;font-weight:600}td:first-child,th:first-child{text-align:left}tbody tr:nth-child(even){"
+         "background:#fafbfc}ul{margin:6px 0}")
 
 
 def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dict) -> str:
-    def img(name):
-        return f'<img alt="{name}" src="data:image/png;base64,{base64.b64encode(pictures[name]).decode()}">'
+    """Summary (verdict cards, summary table) first, then the map and height profiles, then each glider's
+    tables; self-contained (pictures embedded), no script."""
+    def scroll(table: str) -> str:
+        return f'<div class="scroll">{table}</div>'
 
-    parts = [f"<h1>Energy report: {html.escape(scenario.name)}</h1>", f"<p>{html.escape(_intro(scenario, summary))}</p>",
-             _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), img("report_map.png")]
+    def card(g: dict, s: dict) -> str:
+        ok = g["outcome"] == "goal"
+        return (f'<div class="card{"" if ok else " bad"}"><h3>Glider {html.escape(g["id"])}: '
+                f'{html.escape(g["outcome"])}</h3><p class="big">arrival {g["final_height_m"]:.1f} m</p>'
+                f"<p><b>Verdict:</b> {html.escape(s['verdict'])}.</p>"
+                f"<p>Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % of the flown air-relative cruise "
+                f"loss; thesis model: {s['thesis_cruise_err_pct']:+.1f} %.</p></div>")
+
+    def figure(name, caption):
+        data = base64.b64encode(pictures[name]).decode()
+        return (f'<figure><img alt="{name}" src="data:image/png;base64,{data}">'
+                f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+    parts = [f"<h1>Energy report: {html.escape(scenario.name)}</h1>",
+             f'<p class="intro">{html.escape(_intro(scenario, summary))}</p>', "<h2>Summary</h2>",
+             '<div class="cards">' + "".join(card(g, s) for g, s in zip(summary["gliders"], sections)) + "</div>",
+             scroll(_html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS)),
+             "<h2>Map and height profiles</h2>", '<div class="figs">',
+             figure("report_map.png", "Planned routes and flown tracks over the updraft field")]
+    parts += [figure(f"report_height_{g['id']}.png", f"Glider {g['id']}: height against planned arc length")
+              for g in summary["gliders"]]
+    parts.append("</div>")
     for g, s in zip(summary["gliders"], sections):
         causes = "".join(f"<li>{html.escape(k)}: {v:+.1f}</li>" for k, v in s["causes"].items())
-        parts += [f"<h2>Glider {html.escape(g['id'])}</h2>",
-                  f"<p><b>Verdict:</b> {html.escape(s['verdict'])}.</p>",
-                  f"<p>Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % of the flown air-relative cruise "
-                  f"loss; thesis model: {s['thesis_cruise_err_pct']:+.1f} %.</p>",
-                  img(f"report_height_{g['id']}.png"), "<h3>Legs</h3>", _html_table(s["legs"], LEG_COLUMNS),
-                  "<h3>Thermals</h3>", _html_table(g["thermals"], THERMAL_COLUMNS) if g["thermals"] else "<p>none</p>",
+        parts += [f"<h2>Glider {html.escape(g['id'])}</h2>", "<h3>Legs</h3>",
+                  scroll(_html_table(s["legs"], LEG_COLUMNS)), "<h3>Thermals</h3>",
+                  scroll(_html_table(g["thermals"], THERMAL_COLUMNS)) if g["thermals"] else "<p>none</p>",
                   "<h3>Causes of the difference from the thesis prediction (m of height)</h3>", f"<ul>{causes}</ul>"]
-    style = ("body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;margin:1em 0;"
-             "font-size:13px}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}th{background:#eee}"
-             "img{max-width:100%}")
-    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Energy report: "
-            f"{html.escape(scenario.name)}</title><style>{style}</style></head><body>\n" + "\n".join(parts)
-            + "\n</body></html>\n")
+    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>Energy report: "
+            f"{html.escape(scenario.name)}</title><style>{STYLE}</style></head><body><main>\n" + "\n".join(parts)
+            + "\n</main></body></html>\n")
