@@ -87,14 +87,31 @@ def write_batch_report(rows: list[dict], out: Path, name: str) -> tuple[Path, Pa
         f"<td>{html.escape(str(r.get('glider', '')))}</td><td>{html.escape(r['outcome'])}</td>"
         f"<td>{_fmt(r.get('cruise_error_turn_aware_pct'))}</td><td>{_fmt(r.get('cruise_error_thesis_pct'))}</td>"
         f"<td>{_fmt(r.get('arrival_height_m'))}</td>"
-        f"<td>{html.escape((r.get('error') or r.get('detail') or '')[:120])}</td></tr>" for r in worst)
-    page = (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Batch report: {html.escape(name)}"
-            "</title><style>body{font-family:sans-serif;margin:2em}td,th{border:1px solid #bbb;padding:3px 6px}"
-            "table{border-collapse:collapse}img{max-width:100%}</style></head><body>"
-            f"<h1>Batch report: {html.escape(name)}</h1><table>{cells}</table>"
-            f"<img alt=\"distributions\" src=\"data:image/png;base64,{base64.b64encode(png).decode()}\">"
-            "<h2>Worst runs</h2><table><tr><th>run</th><th>glider</th><th>outcome</th><th>turn-aware err %</th>"
-            f"<th>thesis err %</th><th>arrival m</th><th>detail</th></tr>{worst_rows}</table></body></html>\n")
+        f"<td class=\"text\">{html.escape((r.get('error') or r.get('detail') or '')[:120])}</td></tr>" for r in worst)
+    headline = dict(stats)
+    style = ("*{box-sizing:border-box}body{font:15px/1.45 system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;"
+             "color:#1d232b;background:#f6f7f9;margin:0}main{max-width:1320px;margin:0 auto;padding:18px 24px 40px}"
+             "h1{font-size:26px;margin:0 0 4px}h2{font-size:20px;margin:28px 0 10px;border-bottom:2px solid #dde1e7;"
+             "padding-bottom:4px}.lead{font-size:18px;margin:6px 0 12px}.scroll{overflow-x:auto;width:fit-content;max-width:100%;"
+             "background:#fff;border:1px solid #dde1e7;border-radius:6px;margin:6px 0 10px}figure{margin:0;"
+             "background:#fff;border:1px solid #dde1e7;border-radius:6px;padding:8px}img{display:block;"
+             "max-width:100%;height:auto;margin:0 auto}table{border-collapse:collapse;font-size:13px;"
+             "font-variant-numeric:tabular-nums}td,th{border-bottom:1px solid #e6e9ee;padding:4px 8px;"
+             "text-align:right;white-space:nowrap}td:first-child,th:first-child,td.text{text-align:left}"
+             "td.text,th:last-child{text-align:left}td.text{white-space:normal;min-width:24ch}th{background:#eef1f5;vertical-align:bottom}a{color:#1f5fa8}")
+    page = (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+            f"<title>Batch report: {html.escape(name)}</title><style>{style}</style></head><body><main>"
+            f"<h1>Batch report: {html.escape(name)}</h1>"
+            f"<p class=\"lead\">{html.escape(headline.get('runs', '0'))} runs; every glider at its goal in "
+            f"{html.escape(headline.get('runs with every glider at its goal', '0'))}.</p>"
+            "<h2>Summary</h2><div class=\"scroll\"><table><thead><tr><th>quantity</th><th>value</th></tr></thead>"
+            f"<tbody>{cells}</tbody></table></div>"
+            "<h2>Distributions</h2><figure>"
+            f"<img alt=\"distributions\" src=\"data:image/png;base64,{base64.b64encode(png).decode()}\"></figure>"
+            "<h2>Worst runs</h2><div class=\"scroll\"><table><thead><tr><th>run</th><th>glider</th><th>outcome</th>"
+            "<th>turn-aware err %</th><th>thesis err %</th><th>arrival m</th><th>detail</th></tr></thead>"
+            f"<tbody>{worst_rows}</tbody></table></div></main></body></html>\n")
     (out / "batch-report.html").write_text(page, encoding="utf-8")
     return out / "batch-report.md", out / "batch-report.html"
 

@@ -302,7 +302,7 @@ STYLE = ("*{box-sizing:border-box}body{font:15px/1.45 system-ui,-apple-system,'S
          "font-weight:600;margin:2px 0}.card p{margin:4px 0}.figs{display:grid;grid-template-columns:"
          "repeat(auto-fit,minmax(540px,1fr));gap:14px}figure{margin:0;background:#fff;border:1px solid #dde1e7;"
          "border-radius:6px;padding:8px}figcaption{font-size:13px;color:#4a5563;margin-top:4px}"
-         "img{display:block;max-width:100%;height:auto;margin:0 auto}.scroll{overflow-x:auto;max-width:100%;"
+         "img{display:block;max-width:100%;height:auto;margin:0 auto}.scroll{overflow-x:auto;width:fit-content;max-width:100%;"
          "background:#fff;border:1px solid #dde1e7;border-radius:6px;margin:6px 0 10px}"
          "table{border-collapse:collapse;font-size:13px;font-variant-numeric:tabular-nums}td{white-space:nowrap}"
          "td,th{border-bottom:1px solid #e6e9ee;padding:4px 7px;text-align:right}th{background:#eef1f5;"

@@ -18,6 +18,8 @@ VIEWPORT = {"width": 1366, "height": 768}          # a common laptop screen
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 IMAGES = "Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.naturalHeight, i.alt])"
+ORDER = ("Array.from(document.querySelectorAll('h2, img, table')).map("
+         "e => e.tagName === 'H2' ? e.textContent : e.tagName === 'IMG' ? 'img:' + e.alt : 'table')")
 
 
 def chromium_path() -> str:
@@ -47,6 +49,7 @@ class PageCheck:
     table_count: int
     screenshot: Path
     overflow_px: int             # how far the page is wider than the viewport (0: no horizontal scrolling)
+    order: list[str]             # h2 headings, images (by alt) and tables ("table"), in document order
 
 
 def open_page(path: str | Path, screenshot: str | Path | None = None) -> PageCheck:
@@ -68,8 +71,9 @@ def open_page(path: str | Path, screenshot: str | Path | None = None) -> PageChe
             images = page.evaluate(IMAGES)
             tables = page.evaluate("document.querySelectorAll('table').length")
             overflow = page.evaluate("document.documentElement.scrollWidth - window.innerWidth")
+            order = page.evaluate(ORDER)
             page.screenshot(path=str(shot), full_page=True)
         finally:
             context.close()
     return PageCheck(errors, [(w, h) for _, w, h, _ in images], [alt for done, _, _, alt in images if not done],
-                     int(tables), shot, max(int(overflow), 0))
+                     int(tables), shot, max(int(overflow), 0), list(order))
