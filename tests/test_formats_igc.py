@@ -11,12 +11,13 @@ from demo_run import RUNS, flown_demo
 
 from planner.scenario import load_scenario
 from sim.tracks import read_tracks
+from soar.formats.foxglove import layout_for
+from soar.formats.hooks import LAYOUT_NAME, write_flight_files
 from soar.formats.igc import (
     read_igc,
     read_igc_fixes,
     split_coordinate,
     write_igc,
-    write_run_igc,
 )
 
 
@@ -26,8 +27,9 @@ def run(tmp_path_factory):
     scenario = load_scenario(RUNS / "demo.toml")
     document = json.loads((folder / "plan.json").read_text())
     tracks = read_tracks(folder / "tracks.npz")
-    paths = write_run_igc(folder, scenario, document, tracks)
-    return folder, document, tracks, paths
+    written = write_flight_files(folder, scenario, document, tracks)
+    assert written[-1] == folder / LAYOUT_NAME
+    return folder, document, tracks, written[:-1]
 
 
 def test_every_glider_has_an_igc_file_that_aerofiles_reads_without_errors(run):
@@ -40,6 +42,11 @@ def test_every_glider_has_an_igc_file_that_aerofiles_reads_without_errors(run):
         header = parsed["header"][1]
         assert header["utc_date"] == datetime.date(2000, 1, 1)
         assert header["glider_model"] == "coopsoar-uav" and header["glider_registration"] == path.stem
+
+
+def test_the_layout_is_written_beside_the_recording(run):
+    folder, _, tracks, _ = run
+    assert json.loads((folder / LAYOUT_NAME).read_text()) == layout_for(list(tracks))
 
 
 def test_task_declaration_lists_the_planned_waypoints(run):
