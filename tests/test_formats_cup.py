@@ -5,6 +5,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+import tomli_w
 from aerofiles.seeyou.common import WaypointStyle
 from demo_run import RUNS
 
@@ -16,6 +17,7 @@ from soar.formats.cup import (
     CupPoint,
     lookup,
     read_cup,
+    resolve_document,
     resolve_waypoints,
     scenario_points,
     write_cup,
@@ -101,3 +103,60 @@ def test_feet_and_missing_elevations(tmp_path):
                     '"F","F",,3637.200N,11601.200W,1000ft,1,,,,\r\n"N","N",,3637.300N,11601.200W,,1,,,,\r\n')
     points = read_cup(path)
     assert points["F"][2] == pytest.approx(304.8) and points["N"][2] == 0.0
+
+
+def named_scenario(cup: str) -> dict:
+    """The demo's TOML with every point named from the CUP file instead of given in metres."""
+    import tomllib
+
+    doc = tomllib.loads((RUNS / "demo.toml").read_text())
+    doc["scenario"]["waypoints"] = cup
+    for section in ("interest_point", "thermal"):
+        for t in doc[section]:
+            del t["at"]
+            t["waypoint"] = t["id"]
+    for g in doc["glider"]:
+        g["start"], g["goal"] = {"waypoint": f"{g['id']}-start"}, {"waypoint": f"{g['id']}-goal"}
+    return doc
+
+
+def test_resolve_document_turns_names_into_pairs(tmp_path):
+    scenario = load_scenario(RUNS / "demo.toml")
+    write_cup(tmp_path / "demo.cup", scenario_points(scenario, LocalFrame(*DEFAULT_ORIGIN).to_geodetic))
+    doc = resolve_document(named_scenario("demo.cup"), tmp_path / "s.toml", DEFAULT_ORIGIN)
+    assert "waypoints" not in doc["scenario"]
+    assert all("waypoint" not in t and len(t["at"]) == 2 for s in ("interest_point", "thermal") for t in doc[s])
+    path = tmp_path / "resolved.toml"
+    path.write_text(tomli_w.dumps(doc))
+    resolved = load_scenario(path)                  # the unchanged loader accepts the result
+    for a, b in zip(scenario.interest_points + scenario.thermals, resolved.interest_points + resolved.thermals):
+        assert a.id == b.id and np.hypot(a.at[0] - b.at[0], a.at[1] - b.at[1]) <= CUP_ROUNDING_M
+    for a, b in zip(scenario.gliders, resolved.gliders):
+        assert np.hypot(a.goal[0] - b.goal[0], a.goal[1] - b.goal[1]) <= CUP_ROUNDING_M
+
+
+def test_resolve_document_errors_are_one_line(tmp_path):
+    scenario = load_scenario(RUNS / "demo.toml")
+    write_cup(tmp_path / "demo.cup", scenario_points(scenario, LocalFrame(*DEFAULT_ORIGIN).to_geodetic))
+    doc = named_scenario("demo.cup")
+    doc["thermal"][1]["waypoint"] = "nowhere"
+    with pytest.raises(CupError, match=r"^\S*s.toml: thermal\[1\].waypoint: waypoint 'nowhere' is not in the CUP"):
+        resolve_document(doc, tmp_path / "s.toml", DEFAULT_ORIGIN)
+    doc = named_scenario("demo.cup")
+    del doc["scenario"]["waypoints"]
+    with pytest.raises(CupError, match=r"interest_point\[0\].waypoint: a waypoint name needs \[scenario\] waypoints"):
+        resolve_document(doc, tmp_path / "s.toml", DEFAULT_ORIGIN)
+    doc = named_scenario("demo.cup")
+    doc["interest_point"][0]["at"] = [0.0, 0.0]
+    with pytest.raises(CupError, match="either at or waypoint"):
+        resolve_document(doc, tmp_path / "s.toml", DEFAULT_ORIGIN)
+    doc = named_scenario("missing.cup")
+    with pytest.raises(CupError, match="missing.cup: cannot read"):
+        resolve_document(doc, tmp_path / "s.toml", DEFAULT_ORIGIN)
+
+
+def test_a_document_without_names_is_left_alone():
+    import tomllib
+
+    doc = tomllib.loads((RUNS / "demo.toml").read_text())
+    assert resolve_document(doc, RUNS / "demo.toml", DEFAULT_ORIGIN) is doc

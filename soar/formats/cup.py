@@ -125,3 +125,57 @@ def scenario_points(scenario, to_geodetic: Callable[[float, float, float], tuple
     out += [point(p.id, "interest_point", p.at) for p in scenario.interest_points]
     out += [point(t.id, "thermal", t.at) for t in scenario.thermals]
     return out
+
+
+def resolve_document(doc: dict, scenario_path, default_origin: tuple[float, float]) -> dict:
+    """A parsed scenario TOML with every CUP name replaced by local metres, ready for the usual validation.
+
+    ``[scenario] waypoints = "file.cup"`` (relative to the scenario file) names the file; ``waypoint = "NAME"``
+    stands in for ``at`` in ``[[interest_point]]`` and ``[[thermal]]``, and ``start = { waypoint = "NAME" }`` /
+    ``goal = { waypoint = "NAME" }`` for a glider's pair. The result has ``at`` / ``start`` / ``goal`` pairs and
+    no ``waypoints`` key, so every reader of the TOML (scenario loader, thermal field, batch derivation) can call
+    this first and stay as it is. Errors are one-line ``CupError``s naming the scenario file and the field.
+    """
+    head = dict(doc.get("scenario", {}))
+    cup_name = head.pop("waypoints", None)
+    uses = _named_fields(doc)
+    if cup_name is None:
+        if uses:
+            raise CupError(f"{scenario_path}: {uses[0]}: a waypoint name needs [scenario] waypoints = \"file.cup\"")
+        return doc
+    origin = head.get("origin")
+    origin = (origin["lat"], origin["lon"]) if isinstance(origin, dict) else default_origin
+    local = resolve_waypoints(read_cup(Path(scenario_path).parent / str(cup_name)), origin)
+    out = dict(doc, scenario=head)
+    for section in ("interest_point", "thermal"):
+        out[section] = [_resolve_point(scenario_path, f"{section}[{i}]", t, local)
+                        for i, t in enumerate(doc.get(section, []))]
+    out["glider"] = [_resolve_glider(scenario_path, i, g, local) for i, g in enumerate(doc.get("glider", []))]
+    return {k: v for k, v in out.items() if v != [] or k in doc}
+
+
+def _named_fields(doc: dict) -> list[str]:
+    named = [f"{s}[{i}].waypoint" for s in ("interest_point", "thermal") for i, t in enumerate(doc.get(s, []))
+             if "waypoint" in t]
+    return named + [f"glider[{i}].{end}" for i, g in enumerate(doc.get("glider", [])) for end in ("start", "goal")
+                    if isinstance(g.get(end), dict)]
+
+
+def _resolve_point(path, where: str, table: dict, local) -> dict:
+    if "waypoint" not in table:
+        return table
+    if "at" in table:
+        raise CupError(f"{path}: {where}: give either at or waypoint, not both")
+    rest = {k: v for k, v in table.items() if k != "waypoint"}
+    return rest | {"at": list(lookup(local, str(table["waypoint"]), path, f"{where}.waypoint"))}
+
+
+def _resolve_glider(path, index: int, glider: dict, local) -> dict:
+    out = dict(glider)
+    for end in ("start", "goal"):
+        value = glider.get(end)
+        if isinstance(value, dict):
+            if set(value) != {"waypoint"}:
+                raise CupError(f"{path}: glider[{index}].{end}: give [x, y] or {{ waypoint = \"NAME\" }}")
+            out[end] = list(lookup(local, str(value["waypoint"]), path, f"glider[{index}].{end}.waypoint"))
+    return out
