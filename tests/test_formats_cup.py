@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import dataclasses
 
+import demo_run
 import numpy as np
 import pytest
 import tomli_w
 from aerofiles.seeyou.common import WaypointStyle
-from demo_run import RUNS
+from demo_run import RUNS, flown_demo
 
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
@@ -160,3 +161,25 @@ def test_a_document_without_names_is_left_alone():
 
     doc = tomllib.loads((RUNS / "demo.toml").read_text())
     assert resolve_document(doc, RUNS / "demo.toml", DEFAULT_ORIGIN) is doc
+
+
+def test_a_scenario_named_from_cup_flies_like_the_one_in_metres(tmp_path, tmp_path_factory):
+    """The acceptance check on the flight: the demo with every point named from a CUP file (resolved by
+    ``resolve_document``, then the unchanged loader) against the demo in metres: same outcomes and interest
+    points, heights and distances within what a 1.2 m shift of the points can change."""
+    import json
+
+    scenario = load_scenario(RUNS / "demo.toml")
+    write_cup(tmp_path / "demo.cup", scenario_points(scenario, LocalFrame(*DEFAULT_ORIGIN).to_geodetic))
+    named = tmp_path / "demo.toml"
+    named.write_text(tomli_w.dumps(resolve_document(named_scenario("demo.cup"), named, DEFAULT_ORIGIN)))
+    out = tmp_path / "flight"
+    demo_run._run(demo_run.FLY + [str(named), "-o", str(out), "--rerun", "off"])
+    metres = json.loads((flown_demo(tmp_path_factory) / "summary.json").read_text())["gliders"]
+    from_cup = json.loads((out / "summary.json").read_text())["gliders"]
+    for a, b in zip(metres, from_cup):
+        assert (a["id"], a["outcome"], a["interest_points_reached"]) == (b["id"], b["outcome"],
+                                                                          b["interest_points_reached"])
+        assert b["planned_arc_m"] == pytest.approx(a["planned_arc_m"], abs=8 * CUP_ROUNDING_M)
+        assert b["final_height_m"] == pytest.approx(a["final_height_m"], abs=3.0)
+        assert [t["id"] for t in b["thermals"]] == [t["id"] for t in a["thermals"]]
