@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 RUNS = Path(__file__).resolve().parent.parent / "runs"
 FLY = [sys.executable, "-m", "sim", "fly"]
 PLAN = [sys.executable, "-m", "sim", "plan"]
@@ -46,3 +48,14 @@ def smoke_batch(tmp_path_factory) -> Path:
     """The folder of ``batch runs/sweeps/ci-smoke.toml`` on one worker (results, batch-report.html)."""
     return _once("smoke-batch", tmp_path_factory,
                  lambda out: BATCH + [str(RUNS / "sweeps" / "ci-smoke.toml"), "-o", str(out), "--workers", "1"])
+
+
+def read_tracks(path) -> dict[str, dict[str, np.ndarray]]:
+    """tracks.npz as ``{glider: {field: array}}`` (its keys are ``glider/field``), read here so that the tests
+    do not depend on where the package keeps its own reader."""
+    tracks: dict[str, dict[str, np.ndarray]] = {}
+    with np.load(path) as archive:
+        for key in archive.files:
+            glider, name = key.split("/", 1)
+            tracks.setdefault(glider, {})[name] = archive[key]
+    return tracks

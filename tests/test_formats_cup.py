@@ -1,16 +1,13 @@
 """SeeYou CUP files: round trips through aerofiles, errors, and a scenario named from a CUP file."""
 from __future__ import annotations
 
-import dataclasses
-
 import demo_run
 import numpy as np
 import pytest
 import tomli_w
 from aerofiles.seeyou.common import WaypointStyle
-from demo_run import RUNS, flown_demo
+from demo_run import RUNS, flown_demo, planned_demo
 
-from planner.plan import plan_scenario
 from planner.scenario import load_scenario
 from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
 from soar.formats.cup import (
@@ -54,23 +51,25 @@ def test_scenario_export_resolves_back_to_local_metres(tmp_path):
         assert np.hypot(local[name][0] - x, local[name][1] - y) <= CUP_ROUNDING_M, name
 
 
-def test_a_scenario_named_from_cup_plans_like_the_one_in_metres(tmp_path):
-    """The acceptance check on the planner: same sequences, arc lengths within the CUP rounding per leg."""
+def test_a_scenario_named_from_cup_plans_like_the_one_in_metres(tmp_path, tmp_path_factory):
+    """The acceptance check on the planner: the demo with every point named from a CUP file plans the same
+    sequences as the demo in metres, each leg's arc length within what the CUP rounding can change."""
+    import json
+
     scenario = load_scenario(RUNS / "demo.toml")
-    path = write_cup(tmp_path / "demo.cup", scenario_points(scenario, LocalFrame(*DEFAULT_ORIGIN).to_geodetic))
-    local = resolve_waypoints(read_cup(path), DEFAULT_ORIGIN)
-    named = dataclasses.replace(
-        scenario,
-        gliders=tuple(dataclasses.replace(g, start=local[f"{g.id}-start"], goal=local[f"{g.id}-goal"])
-                      for g in scenario.gliders),
-        interest_points=tuple(dataclasses.replace(p, at=local[p.id]) for p in scenario.interest_points),
-        thermals=tuple(dataclasses.replace(t, at=local[t.id]) for t in scenario.thermals))
-    a, b = plan_scenario(scenario), plan_scenario(named)
+    write_cup(tmp_path / "demo.cup", scenario_points(scenario, LocalFrame(*DEFAULT_ORIGIN).to_geodetic))
+    named = tmp_path / "demo.toml"
+    named.write_text(tomli_w.dumps(resolve_document(named_scenario("demo.cup"), named, DEFAULT_ORIGIN)))
+    demo_run._run(demo_run.PLAN + [str(named), "-o", str(tmp_path / "plan.json")])
+    a = json.loads(planned_demo(tmp_path_factory).read_text())
+    b = json.loads((tmp_path / "plan.json").read_text())
     assert [g["sequence"] for g in a["vsp"]["gliders"]] == [g["sequence"] for g in b["vsp"]["gliders"]]
+    pairs = []
     for ga, gb in zip(a["epp"]["gliders"], b["epp"]["gliders"]):
         assert gb["feasible"] and len(ga["legs"]) == len(gb["legs"])
-        for la, lb in zip(ga["legs"], gb["legs"]):
-            assert lb["arc_length_m"] == pytest.approx(la["arc_length_m"], abs=4 * CUP_ROUNDING_M)
+        pairs += [(la["arc_length_m"], lb["arc_length_m"]) for la, lb in zip(ga["legs"], gb["legs"])]
+    assert all(lb == pytest.approx(la, abs=4 * CUP_ROUNDING_M) for la, lb in pairs)
+    assert sum(la != lb for la, lb in pairs) >= len(pairs) - 1      # the points did move through the file
 
 
 def test_duplicate_names_and_missing_names_are_one_line_errors(tmp_path):

@@ -7,10 +7,9 @@ import json
 import numpy as np
 import pymap3d
 import pytest
-from demo_run import RUNS, flown_demo
+from demo_run import RUNS, flown_demo, read_tracks
 
 from planner.scenario import load_scenario
-from sim.tracks import read_tracks
 from soar.formats.foxglove import layout_for
 from soar.formats.hooks import LAYOUT_NAME, write_flight_files
 from soar.formats.igc import (

@@ -207,7 +207,10 @@ def glider_mission(scenario, epp_glider: dict, to_geodetic, tolerance_m: float =
                    home_elevation_m: float = 0.0, circling_bank_deg: float = 30.0) -> GliderMission:
     """One glider's mission from its plan entry and the scenario (``planner.scenario.Scenario``: start height,
     glide ratio, thermal gains, cruise speed)."""
-    from sim.energy import PlanEnergyModel, planned_gain, start_height_m
+    try:                                     # the energy model moves to the planner in the restructure
+        from planner.energy import PlanEnergyModel, planned_gain, start_height_m
+    except ImportError:
+        from sim.energy import PlanEnergyModel, planned_gain, start_height_m
 
     glider = next(g for g in scenario.gliders if g.id == epp_glider["id"])
     model, start = PlanEnergyModel(scenario, epp_glider), start_height_m(scenario, glider)
