@@ -554,11 +554,11 @@ def _separations(path: Path, doc: dict, scenario: Scenario) -> None:
                 key, f"must be at least {MIN_SEPARATION_M:g} m from {other_schema}[{j}].{other_key} {list(other)}")
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario TOML file (raises ScenarioError, including for unreadable files)."""
+def read_document(path: str | Path) -> dict:
+    """A scenario file's TOML document, unvalidated (raises ScenarioError on unreadable files)."""
     path = Path(path)
     try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ScenarioError(path, "file", str(path), exc.strerror or "cannot be read") from None
     except UnicodeDecodeError:
@@ -567,4 +567,11 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(path, "toml", None, f"not valid TOML ({exc})") from None
     except ValueError as exc:                       # a NUL in the path
         raise ScenarioError(path, "file", str(path), f"cannot be read ({exc})") from None
-    return parse_scenario(doc, path)
+
+
+def load_scenario(path: str | Path, preprocess=None) -> Scenario:
+    """Read and validate a scenario TOML file (raises ScenarioError, including for unreadable files).
+    ``preprocess(document, path)`` may rewrite the document first: the application resolves SeeYou waypoint
+    names with it (``soar.formats.cup.load_scenario``), which the planner cannot, having no geodesy."""
+    doc = read_document(path)
+    return parse_scenario(preprocess(doc, Path(path)) if preprocess else doc, path)

@@ -22,8 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.scenario import ENERGY_MODELS, NAME_PATTERN, NAME_RULE, THERMAL_DEFAULTS, ScenarioError, Table, load_scenario
+from planner.scenario import ENERGY_MODELS, NAME_PATTERN, NAME_RULE, THERMAL_DEFAULTS, ScenarioError, Table
 from sim.params import AircraftError, check_flyable
+from soar.formats.cup import load_scenario, resolve_names
 from soar.summary import percent_error
 
 SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft", "energy_model"}
@@ -170,7 +171,7 @@ def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
 
     out_tasks = []
     for base_path in sweep["scenarios"]:
-        base = tomllib.loads(base_path.read_text(encoding="utf-8"))
+        base = resolve_names(tomllib.loads(base_path.read_text(encoding="utf-8")), base_path)
         for aircraft in sweep["aircraft"]:
             plane = aircraft or base.get("scenario", {}).get("aircraft", "coopsoar-uav")
             for model in sweep["energy_model"]:

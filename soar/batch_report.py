@@ -80,10 +80,15 @@ def write_batch_report(rows: list[dict], out: Path, name: str) -> tuple[Path, Pa
     worst_rows = [[f"<a href=\"{html.escape(r['run_id'])}/\">{html.escape(r['run_id'])}</a>",
                    html.escape(str(r.get('glider', ''))), html.escape(r['outcome']),
                    _fmt(r.get('cruise_error_turn_aware_pct')), _fmt(r.get('cruise_error_thesis_pct')),
-                   _fmt(r.get('arrival_height_m')), html.escape((r.get('error') or r.get('detail') or '')[:120])]
+                   _fmt(r.get('arrival_height_m')),
+                   f"<td class=\"text\">{html.escape((r.get('error') or r.get('detail') or '')[:120])}</td>"]
                   for r in worst]
+    headline = dict(stats)
     page = page_html.page(f"Batch report: {name}", [
-        page_html.table(["quantity", "value"], cells), page_html.image("distributions", png),
+        f"<p class=\"lead\">{html.escape(headline.get('runs', '0'))} runs; every glider at its goal in "
+        f"{html.escape(headline.get('runs with every glider at its goal', '0'))}.</p>",
+        "<h2>Summary</h2>", page_html.table(["quantity", "value"], cells),
+        "<h2>Distributions</h2>", page_html.figure("distributions", png, "energy-model errors and arrival heights"),
         "<h2>Worst runs</h2>",
         page_html.table(["run", "glider", "outcome", "turn-aware err %", "thesis err %", "arrival m", "detail"],
                         worst_rows)])

@@ -22,9 +22,10 @@ import planner
 from planner.aircraft import PolarError
 from planner.planning import InfeasibleScenario, route_problems, summary_lines
 from planner.plans import write_plan
-from planner.scenario import ScenarioError, load_scenario
+from planner.scenario import ScenarioError
 from planner.vsp import SOLVERS, ProblemTooLarge
 from sim.params import AircraftError, check_flyable
+from soar.formats.cup import load_scenario
 
 EXIT_DAMAGED = 1
 EXIT_BAD_INPUT = 2
@@ -153,6 +154,30 @@ def _field(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_waypoints(args: argparse.Namespace) -> int:
+    from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
+    from soar.formats.cup import scenario_points, write_cup
+
+    scenario = load_scenario(args.scenario)
+    frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
+    print(f"wrote {write_cup(args.output, scenario_points(scenario, frame.to_geodetic))}")
+    return 0
+
+
+def _export_mission(args: argparse.Namespace) -> int:
+    from planner.plans import plan_to_dict, read_plan
+    from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
+    from soar.formats.mission import export_missions
+
+    scenario = load_scenario(args.scenario)
+    plan = read_plan(args.plan, scenario)
+    frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
+    for glider, points, qgc, wpl in export_missions(plan_to_dict(plan), scenario, Path(args.output),
+                                                    frame.to_geodetic, args.tolerance):
+        print(f"{glider}: {points} route points within {args.tolerance:g} m; wrote {qgc} and {wpl}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="soar", description="Plan and fly cooperative soaring missions.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -201,6 +226,16 @@ def build_parser() -> argparse.ArgumentParser:
     field.add_argument("--alt", type=float, required=True, help="height above ground, m")
     field.add_argument("--png", required=True, help="PNG file to write")
     field.set_defaults(run=_field)
+    waypoints = commands.add_parser("export-waypoints", help="write a scenario's points as a SeeYou .cup file")
+    waypoints.add_argument("scenario")
+    waypoints.add_argument("-o", "--output", required=True, help="CUP file to write")
+    waypoints.set_defaults(run=_export_waypoints)
+    mission = commands.add_parser("export-mission", help="write each glider's route as QGroundControl missions")
+    mission.add_argument("plan", help="plan.json (of a run folder, or from soar plan)")
+    mission.add_argument("--scenario", required=True, help="the scenario the plan was made for")
+    mission.add_argument("-o", "--output", required=True, help="folder for <glider>.plan and <glider>.waypoints")
+    mission.add_argument("--tolerance", type=float, default=2.0, help="cross-track tolerance of the sampling, m")
+    mission.set_defaults(run=_export_mission)
     return parser
 
 

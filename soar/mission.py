@@ -9,10 +9,12 @@ from pathlib import Path
 import planner
 from planner.air import ThermalField
 from planner.planning import require_flyable
-from planner.plans import Plan, read_plan, write_plan
-from planner.scenario import Scenario, ScenarioError, load_scenario
+from planner.plans import Plan, plan_to_dict, read_plan, write_plan
+from planner.scenario import Scenario, ScenarioError
 from sim.flight import GliderFlight, fly_plan
 from sim.params import check_flyable
+from soar.formats.cup import load_scenario, resolved_scenario_text
+from soar.formats.hooks import LAYOUT_NAME, write_flight_files
 from soar.record import close_all, open_recorders
 from soar.summary import mission_summary, write_summary
 from soar.tracks import write_tracks
@@ -32,8 +34,9 @@ class MissionResult:
 
 
 #: What a run writes into its folder (and ``--overwrite`` removes before a re-run: nothing else is touched).
-RUN_FILES = ("plan.json", "summary.json", "tracks.npz", "flight.mcap", "flight.rrd", "report.md", "report.html")
-RUN_PATTERNS = ("report_*.png", "scenario-*.toml", ".partial-*")
+RUN_FILES = ("plan.json", "summary.json", "tracks.npz", "flight.mcap", "flight.rrd", "report.md", "report.html",
+             LAYOUT_NAME)
+RUN_PATTERNS = ("report_*.png", "scenario-*.toml", ".partial-*", "igc/*.igc")
 
 
 def run_files(folder: Path) -> list[Path]:
@@ -74,14 +77,27 @@ def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, pl
     air = ThermalField.of(scenario)
     recorders: list = []
     try:
-        open_recorders(folder, scenario, plan, seed, scenario_path, air, record, live, opened=recorders)
+        open_recorders(folder, scenario, plan, seed, _self_describing(scenario_path, folder), air, record, live,
+                       opened=recorders)
         flights = fly_plan(scenario, plan, air, recorders=tuple(recorders))
     finally:
         close_all(recorders)
     summary = mission_summary(scenario, plan, flights, seed)
     _atomic(folder / "summary.json", lambda path: write_summary(summary, path))
     _atomic(folder / "tracks.npz", lambda path: write_tracks(flights, path))
+    write_flight_files(folder, scenario, plan_to_dict(plan), {f.id: f.records for f in flights})
     return MissionResult(scenario, plan, flights, summary, folder)
+
+
+def _self_describing(scenario_path: str | Path, folder: Path) -> Path:
+    """The scenario file the run attaches to its recording: the file itself, or, when it names SeeYou
+    waypoints, a copy with the names resolved (the run folder then needs no CUP file to be reported)."""
+    text = resolved_scenario_text(scenario_path)
+    if text is None:
+        return Path(scenario_path)
+    path = folder / f"scenario-{Path(scenario_path).stem}.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
 
 
 def _atomic(path: Path, write) -> None:

@@ -24,10 +24,11 @@ from planner.energy import PlanEnergyModel, TurnAwareModel
 from planner.plans import Plan, read_plan
 from planner.prediction import height_profile
 from planner.routes import GliderRoute
-from planner.scenario import Scenario, load_scenario
+from planner.scenario import Scenario
 from sim.modes import Mode
 from sim.records import RECORD_FIELDS, cruise_steps, height_budget
 from soar import html as page_html
+from soar.formats.cup import load_scenario
 from soar.pictures import png_bytes
 from soar.record.common import planned_route_3d
 from soar.summary import percent_error
@@ -524,19 +525,28 @@ def _reference(section: dict) -> str:
 
 
 def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dict) -> str:
-    def img(name):
-        return page_html.image(name, pictures[name])
+    """Summary (a card per glider, the arrival heights) first, then the map and height profiles, then each
+    glider's tables."""
+    def card(g: dict, s: dict) -> str:
+        lines = [f"<b>Verdict:</b> {html.escape(s['verdict'])}.",
+                 f"Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % of the flown air-relative cruise loss; "
+                 f"thesis model: {s['thesis_cruise_err_pct']:+.1f} %."]
+        return page_html.card(f"Glider {g['id']}: {g['outcome']}", f"arrival {g['final_height_m']:.1f} m", lines,
+                              g["outcome"] == "goal" and g["final_height_m"] >= scenario.planner.reserve_m)
 
-    parts = [f"<p>{html.escape(_intro(scenario, summary))}</p>", "<h2>Arrival heights</h2>",
-             _html_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS), img("report_map.png"),
+    figures = [page_html.figure("report_map.png", pictures["report_map.png"],
+                                "Planned routes and flown tracks over the updraft field")]
+    figures += [page_html.figure(f"report_height_{g['id']}.png", pictures[f"report_height_{g['id']}.png"],
+                                 f"Glider {g['id']}: height against planned arc length") for g in summary["gliders"]]
+    parts = [f'<p class="intro">{html.escape(_intro(scenario, summary))}</p>', "<h2>Summary</h2>",
+             '<div class="cards">' + "".join(card(g, s) for g, s in zip(summary["gliders"], sections)) + "</div>",
+             "<h3>Arrival heights</h3>", _html_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS),
+             "<h2>Map and height profiles</h2>", '<div class="figs">' + "".join(figures) + "</div>",
              "<h2>Cruise loss by model</h2>", f"<p>{html.escape(CRUISE_NOTE)}</p>",
              _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS)]
     for g, s in zip(summary["gliders"], sections):
         causes = "".join(f"<li>{html.escape(k)}: {v:+.1f}</li>" for k, v in s["causes"].items())
-        parts += [f"<h2>Glider {html.escape(g['id'])}</h2>",
-                  f"<p><b>Verdict:</b> {html.escape(s['verdict'])}.</p>",
-                  f"<p>Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % of the flown air-relative cruise "
-                  f"loss; thesis model: {s['thesis_cruise_err_pct']:+.1f} %.</p>", img(f"report_height_{g['id']}.png")]
+        parts.append(f"<h2>Glider {html.escape(g['id'])}</h2>")
         if s["heights"]:
             parts += ["<h3>Heights by leg (the plan's physical model against the flight)</h3>",
                       _html_table(s["heights"], HEIGHT_COLUMNS)]
