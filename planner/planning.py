@@ -4,7 +4,9 @@ people read of it (the printed summary, the reasons a plan cannot be flown).
 Planning runs with the linear-algebra libraries pinned to one thread: SLSQP's matrices are tiny, threads only
 contend (EPP took 2.0 s with two BLAS threads and 0.23 s with one), and a multi-threaded BLAS may sum in a
 different order, so the plan would depend on the machine's thread settings (a Dask worker pins BLAS to one
-thread, a process pool does not). With the pin, the same scenario gives the same plan.json bytes everywhere.
+thread, a process pool does not). With the pin, the same scenario gives the same plan.json bytes everywhere. The
+pin reaches only the BLAS libraries already loaded, so this module imports scipy's optimiser (which brings its
+own OpenBLAS) before any planning starts.
 """
 from __future__ import annotations
 
@@ -14,9 +16,13 @@ from dataclasses import replace
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from planner.epp import plan_routes  # loads scipy's own BLAS now, so that the pin below reaches it too
 from planner.plans import GliderVisits, Plan, Visits
+from planner.prediction import Forecast
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
+from planner.vsp import SOLVERS, plan_visits
+from planner.vsp.heights import HeightCosts, solve_in_height
 from planner.vsp.problem import VisitPlan, VspProblem
 
 #: rounds of raising a glider's reserve by what its PH route falls short of it under the full model
@@ -38,9 +44,6 @@ def plan(scenario: Scenario, solver: str = "auto", vsp_only: bool = False) -> Pl
 
 def _plan_by_distance(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
     """The thesis's bookkeeping: costs are distances, energies are ranges (height times glide ratio)."""
-    from planner.epp import plan_routes
-    from planner.vsp import plan_visits
-
     visit_plan = plan_visits(scenario, solver)
     problem = VspProblem.from_scenario(scenario)
     if not visit_plan.feasible:
@@ -56,11 +59,6 @@ def _plan_in_the_air(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
     in the forecast air, then the verdict of the full model along the PH routes. A glider whose route dips
     below the reserve somewhere gets its reserve raised by the shortfall and the team is planned again, so a
     plan is called feasible only when its predicted heights hold everywhere."""
-    from planner.epp import plan_routes
-    from planner.prediction import Forecast
-    from planner.vsp import SOLVERS
-    from planner.vsp.heights import HeightCosts, solve_in_height
-
     forecast = Forecast(scenario)
     extra, heights = np.zeros(len(scenario.gliders)), None
     for _ in range(TIGHTENING_ROUNDS):
