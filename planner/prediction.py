@@ -6,8 +6,9 @@ same model the flight flies through) — and from the aircraft's measured polar 
   speed). Along the path, the ground speed comes from the wind triangle, the bank from the ground curvature at
   the ground speed (tan phi = Vg^2 kappa / g), the sink from the polar at (V, phi), and the air's updraft at the
   glider's position and height is integrated in: dh/dt = updraft - sink, dt = ds / Vg.
-* Thermals: the glider circles at the autopilot's circling bank and the planned cruise speed; the achievable
-  climb at a height is the field's updraft on the circling radius minus the circling sink. The climb goes on
+* Thermals: the glider circles at the autopilot's circling bank and the planned cruise speed, on the radius that
+  bank holds at airspeed + wind (the circle is fixed to the ground); the achievable climb at a height is the
+  field's updraft on that radius minus the circling sink. The climb goes on
   from the entry height until the planned gain, the ceiling (the thermal's top or ``[planner] ceiling_m``) or a
   height where it falls below ``min_climb_mps``; no gain at all where it is already below that at entry.
   Circling time is gain / climb, integrated over height; the climb drifts with the wind, so it ends over the
@@ -115,7 +116,7 @@ class Forecast:
         self.polar = GlidePolar(load_polar(scenario.aircraft))
         self.circling_speed = self.settings.cruise_speed_mps
         bank = circling_bank_deg(scenario.aircraft, DEFAULT_BANK_LIMIT_DEG)
-        self.circling_radius = circling_radius(self.circling_speed, bank)
+        self.circling_radius = circling_radius(self.circling_speed + abs(self.wind), bank)   # as sim.thermalling
         self.circling_sink = float(self.polar.sink(self.circling_speed, math.radians(bank)))
         self.thermals = {t.id: t for t in scenario.thermals}
 

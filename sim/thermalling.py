@@ -66,9 +66,13 @@ class ClimbMonitor:
 class Circling:
     """One thermal visit in progress: the circle to fly, the climb monitor, and the exit on course."""
 
-    def __init__(self, gains: ThermalGains, visit: ThermalVisit, airspeed_mps: float, exit_tangent: complex):
+    def __init__(self, gains: ThermalGains, visit: ThermalVisit, airspeed_mps: float, exit_tangent: complex,
+                 wind_speed_mps: float = 0.0):
+        """The circle is fixed to the ground around the thermal's centre; in a wind its radius is the one the
+        circling bank holds at the largest ground speed, airspeed + wind (else the glider is blown off it on
+        its downwind side and out of the core); the planner predicts the climb on the same radius."""
         self.gains, self.visit = gains, visit
-        self.radius = circling_radius(airspeed_mps, gains.bank_deg)
+        self.radius = circling_radius(airspeed_mps + wind_speed_mps, gains.bank_deg)
         self.one_circle_s = 2 * math.pi * self.radius / airspeed_mps
         self.exit_tangent = exit_tangent
         self.monitor = ClimbMonitor(gains, visit.entry_height_m, visit.planned_gain_m, visit.entry_t)
