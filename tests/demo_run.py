@@ -1,15 +1,12 @@
 """Real runs for the format and browser tests, each made once per test session (a flight takes ~20 s).
 
-The fly and batch steps are the two command lines below: after the restructure they become ``soar fly`` and
-``soar batch`` (``python -m soar``) and nothing else here changes.
+The fly, plan and batch steps are the command lines below (``python -m soar``), as a user would run them.
 """
 from __future__ import annotations
 
 import subprocess
 import sys
 from pathlib import Path
-
-import numpy as np
 
 RUNS = Path(__file__).resolve().parent.parent / "runs"
 FLY = [sys.executable, "-m", "soar", "fly"]
@@ -49,13 +46,3 @@ def smoke_batch(tmp_path_factory) -> Path:
     return _once("smoke-batch", tmp_path_factory,
                  lambda out: BATCH + [str(RUNS / "sweeps" / "ci-smoke.toml"), "-o", str(out), "--workers", "1"])
 
-
-def read_tracks(path) -> dict[str, dict[str, np.ndarray]]:
-    """tracks.npz as ``{glider: {field: array}}`` (its keys are ``glider/field``), read here so that the tests
-    do not depend on where the package keeps its own reader."""
-    tracks: dict[str, dict[str, np.ndarray]] = {}
-    with np.load(path) as archive:
-        for key in archive.files:
-            glider, name = key.split("/", 1)
-            tracks.setdefault(glider, {})[name] = archive[key]
-    return tracks

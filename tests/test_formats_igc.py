@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pymap3d
 import pytest
-from demo_run import RUNS, flown_demo, read_tracks
+from demo_run import RUNS, flown_demo
 
 from planner.scenario import load_scenario
 from soar.formats.foxglove import layout_for
@@ -18,6 +18,7 @@ from soar.formats.igc import (
     split_coordinate,
     write_igc,
 )
+from soar.tracks import read_tracks
 
 
 @pytest.fixture(scope="module")
