@@ -22,6 +22,7 @@ from planner.prediction import Forecast
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
 from planner.vsp import SOLVERS, plan_visits
+from planner.vsp.guard import check_size, memory_limit_bytes
 from planner.vsp.heights import HeightCosts, solve_in_height
 from planner.vsp.problem import VisitPlan, VspProblem
 
@@ -59,6 +60,7 @@ def _plan_in_the_air(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
     in the forecast air, then the verdict of the full model along the PH routes. A glider whose route dips
     below the reserve somewhere gets its reserve raised by the shortfall and the team is planned again, so a
     plan is called feasible only when its predicted heights hold everywhere."""
+    check_size(VspProblem.from_scenario(scenario), solver, memory_limit_bytes(scenario))    # before any allocation
     forecast = Forecast(scenario)
     extra, heights = np.zeros(len(scenario.gliders)), None
     for _ in range(TIGHTENING_ROUNDS):
