@@ -49,6 +49,8 @@ def vsp_section(scenario: Scenario, plan: VisitPlan) -> dict:
     return {
         "gliders": gliders,
         "unvisited": [waypoints[j].id for j in plan.unvisited],
+        "total_score": plan.total_score,
+        "unvisited_score": plan.unvisited_score,
         "total_cost_m": plan.total_cost,
         "stats": plan.stats,
     }

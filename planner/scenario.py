@@ -30,7 +30,7 @@ SCHEMA: dict[str, set[str]] = {
     "origin": {"lat", "lon"},
     "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps", "energy_model"},
     "glider": {"id", "start", "heading_deg", "goal", "goal_heading_deg", "altitude_m", "energy_m"},
-    "interest_point": {"id", "at"},
+    "interest_point": {"id", "at", "score"},
     "thermal": {"id", "at", "gain_m", "energy_m", "model", "w_star_mps", "peak_mps", "zi_m", "radius_m"},
     "environment": {"wind", "sink_mps", "area_m2"},
     "wind": {"from_deg", "speed_mps"},
@@ -63,8 +63,11 @@ class Glider:
 
 @dataclass(frozen=True)
 class InterestPoint:
+    """A point to visit; ``score`` weighs it in the VSP objective (default 1: every point counts the same)."""
+
     id: str
     at: Point
+    score: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -283,7 +286,7 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
         raise ScenarioError(path, "glider", None, "at least one [[glider]] is needed")
     for i, raw in enumerate(_tables(path, doc, "interest_point")):
         t = Table(path, f"interest_point[{i}]", raw, "interest_point")
-        ips.append(InterestPoint(_unique_id(path, t, seen), t.point("at")))
+        ips.append(InterestPoint(_unique_id(path, t, seen), t.point("at"), t.number("score", 1.0, positive=True)))
     for i, raw in enumerate(_tables(path, doc, "thermal")):
         t = Table(path, f"thermal[{i}]", raw, "thermal")
         thermals.append(_thermal(t, _unique_id(path, t, seen), settings))

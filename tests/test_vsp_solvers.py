@@ -17,9 +17,10 @@ FAST = ["blgs", "dp"]
 def assert_same_objective(plan, reference):
     assert plan.feasible == reference.feasible
     if plan.feasible:
-        unvisited, total = plan.objective()
-        ref_unvisited, ref_total = reference.objective()
-        assert unvisited == ref_unvisited
+        score, total = plan.objective()
+        ref_score, ref_total = reference.objective()
+        assert score == ref_score
+        assert math.isclose(plan.total_score, reference.total_score)
         assert math.isclose(total, ref_total, rel_tol=1e-6, abs_tol=1e-9)
 
 
@@ -84,3 +85,26 @@ def test_stats_count_expansions():
     for name in ("blgs", "blgs-lpa"):
         stats = SOLVERS[name](problem).stats
         assert stats["upper_expanded"] >= 1 and stats["lower_expanded"] >= 1
+
+
+@pytest.mark.parametrize("name", sorted(SOLVERS))
+def test_higher_score_beats_more_points(name):
+    # Range for either the two near points (score 1 each) or the far one (score 3), not all three.
+    gliders = (Glider("g1", (0.0, 0.0), 90.0, (2000.0, 0.0), 2900.0),)
+    ips = (InterestPoint("near1", (700.0, 300.0)), InterestPoint("near2", (1300.0, 300.0)),
+           InterestPoint("far", (1000.0, -1000.0), 3.0))
+    problem = VspProblem.from_scenario(Scenario("weights", gliders, ips, ()))
+    plan = SOLVERS[name](problem)
+    plan.check(problem)
+    assert plan.sequences == ((2,),) and plan.total_score == 3.0 and plan.unvisited_score == 2.0
+
+
+def test_score_must_be_positive_and_finite():
+    from planner.scenario import ScenarioError, parse_scenario
+
+    doc = {"scenario": {"name": "s"}, "glider": [{"id": "g", "start": [0, 0], "heading_deg": 0, "goal": [1, 0],
+                                                  "energy_m": 10.0}]}
+    for bad in (0.0, -1.0, float("inf")):
+        with pytest.raises(ScenarioError, match="score"):
+            parse_scenario(doc | {"interest_point": [{"id": "p", "at": [0, 1], "score": bad}]})
+    assert parse_scenario(doc | {"interest_point": [{"id": "p", "at": [0, 1]}]}).interest_points[0].score == 1.0

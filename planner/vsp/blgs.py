@@ -9,6 +9,9 @@ Choices where the thesis is silent:
 * A glider whose assigned waypoints admit no feasible route to its goal (possible when it needs a thermal it
   has not been given yet) carries the cost |start - goal| (a lower bound on any route) at inner nodes; a goal
   node with such a glider is not a solution and is never queued.
+* Interest points carry scores: both penalties (P_L, P_U) multiply the score left unvisited, in exact units
+  (``VspProblem.units``; 1 per point by default, which is the thesis), while the heuristic zeta still counts
+  points (each one left is either flown to, at least E_min, or penalised, at least P_L > E_min).
 * Lower-level results are memoised per (glider, assigned set) in :class:`AStarLowerLevel`: the thesis notes that
   the same assignment always gives the same lower-level answer, and the upper level reaches one set many times.
 """
@@ -30,7 +33,7 @@ class LowerResult:
 
     sequence: tuple[int, ...] | None    # None: no feasible route to the goal yet
     cost: float                         # T_L, or the start-goal lower bound when infeasible
-    unvisited: int
+    unvisited: int                      # score of the assigned interest points left out, in exact units
 
     @property
     def feasible(self) -> bool:
@@ -47,9 +50,9 @@ class LowerLevel(Protocol):
         """Result and state after ``waypoint`` joins the glider's ``assigned`` set (which already holds it)."""
 
 
-def direct_result(problem: VspProblem, glider: int, n_assigned_ip: int) -> LowerResult:
+def direct_result(problem: VspProblem, glider: int, assigned_units: int) -> LowerResult:
     """Fallback for a glider that cannot reach its goal over its assigned waypoints."""
-    return LowerResult(None, float(problem.start_goal[glider]), n_assigned_ip)
+    return LowerResult(None, float(problem.start_goal[glider]), assigned_units)
 
 
 class AStarLowerLevel:
@@ -82,23 +85,27 @@ class AStarLowerLevel:
         p = self.problem
         dist, from_start, to_goal, delta = self.tables
         is_ip = [j < p.n_ip for j in range(p.n_wp)]
+        units = p.units.tolist()
         n_ip = sum(1 for j in assigned if is_ip[j])
+        n_units = p.visited_units(assigned)
         e_min = p.min_separation(glider, assigned)
         penalty = float(p.energy[glider]) + sum(delta[j] for j in assigned) + 1.0  # P_L, eq. 2.4.5
         start_goal, home = float(p.start_goal[glider]), to_goal[glider]
         tie = itertools.count()
-        # entries: (V_L + zeta, tie, T_L, sequence, energy when leaving the last point, unvisited IPs, at goal)
-        open_set = [(e_min * (n_ip + 1), next(tie), 0.0, (), float(p.energy[glider]), n_ip, False)]
+        # entries: (V_L + zeta, tie, T_L, sequence, energy when leaving the last point, unvisited IPs,
+        #           their score, at goal)
+        open_set = [(e_min * (n_ip + 1), next(tie), 0.0, (), float(p.energy[glider]), n_ip, n_units, False)]
         while open_set:
-            _, _, travelled, seq, budget, remaining_ip, at_goal = heapq.heappop(open_set)
+            _, _, travelled, seq, budget, remaining_ip, remaining_units, at_goal = heapq.heappop(open_set)
             self.expanded += 1
             if at_goal:
-                return LowerResult(seq, travelled, remaining_ip)
+                return LowerResult(seq, travelled, remaining_units)
             legs = from_start[glider] if not seq else dist[seq[-1]]
             to_home = travelled + (start_goal if not seq else home[seq[-1]])
             if to_home <= budget:                                              # Algorithm 1, line 13
-                value = to_home + remaining_ip * penalty                       # eq. 2.4.4, zeta = 0
-                heapq.heappush(open_set, (value, next(tie), to_home, seq, budget, remaining_ip, True))
+                value = to_home + remaining_units * penalty                    # eq. 2.4.4, zeta = 0
+                heapq.heappush(open_set, (value, next(tie), to_home, seq, budget, remaining_ip, remaining_units,
+                                          True))
             for mu in assigned:
                 if mu in seq:
                     continue
@@ -108,8 +115,8 @@ class AStarLowerLevel:
                 left = remaining_ip - is_ip[mu]
                 zeta = e_min * (left + 1)                                      # eq. 2.4.6
                 heapq.heappush(open_set, (cost + zeta, next(tie), cost, seq + (mu,), budget + delta[mu], left,
-                                          False))
-        return direct_result(p, glider, n_ip)
+                                          remaining_units - units[mu], False))
+        return direct_result(p, glider, n_units)
 
 
 @dataclass

@@ -7,8 +7,8 @@ so this one number per state is exact — the energy resource needs no extra dim
 are computed as whole numpy arrays.
 
 The gliders are then combined over disjoint masks: a subset-minimum transform for the first glider, a sweep over
-each next glider's feasible masks, scored by ``distance - P_U * interest points visited`` (eq. 2.4.11's penalty,
-so fewer unvisited points always wins). Reported costs are recomputed exactly from the sequences.
+each next glider's feasible masks, scored by ``distance - P_U * score visited`` (eq. 2.4.11's penalty times the
+score in exact units, so a higher score always wins). Reported costs are recomputed exactly from the sequences.
 """
 from __future__ import annotations
 
@@ -19,13 +19,12 @@ import numpy as np
 from planner.vsp.problem import VisitPlan, VspProblem, infeasible_plan, plan_from_sequences
 
 
-def _popcount(values: np.ndarray) -> np.ndarray:
-    counts = np.zeros_like(values)
-    v = values.copy()
-    while v.any():
-        counts += v & 1
-        v >>= 1
-    return counts
+def _mask_sums(masks: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Sum of ``weights[b]`` over the bits b of each mask (integer weights stay exact)."""
+    total = np.zeros(len(masks), dtype=weights.dtype)
+    for b, w in enumerate(weights):
+        total += ((masks >> b) & 1) * w
+    return total
 
 
 class GliderTable:
@@ -38,7 +37,7 @@ class GliderTable:
         bits = (masks[:, None] >> np.arange(n)) & 1
         self.budget = problem.energy[glider] + bits @ problem.delta   # energy after visiting the mask
         self.reach = np.full((1 << n, n), np.inf)
-        self._fill(masks, _popcount(masks))
+        self._fill(masks, _mask_sums(masks, np.ones(n, dtype=np.int64)))
         home = self.reach + problem.to_goal[glider][None, :]
         home[home > self.budget[:, None]] = np.inf
         self.length = home.min(axis=1, initial=np.inf)                 # start -> mask -> goal
@@ -135,8 +134,8 @@ def solve(problem: VspProblem) -> VisitPlan:
     n = problem.n_wp
     tables = [GliderTable(problem, g) for g in range(problem.n_v)]
     masks = np.arange(1 << n, dtype=np.int64)
-    ip_count = _popcount(masks & ((1 << problem.n_ip) - 1))
-    scores = [t.length - problem.penalty * ip_count for t in tables]
+    units = _mask_sums(masks, problem.units)
+    scores = [t.length - problem.penalty * units for t in tables]
     chosen = _combine(scores, n)
     stats = {"time_s": time.perf_counter() - started, "states": problem.n_v * (1 << n) * n,
              "feasible_sets": int(sum(np.isfinite(t.length).sum() for t in tables))}

@@ -3,7 +3,8 @@
 Kept deliberately simple so it can be trusted: each glider's feasible sequences are enumerated depth first
 (a prefix that already cannot reach its last point is not extended, since no extension can repair it), the best
 order of each exact set is kept, and then every assignment (each waypoint to one glider or to none) is scored
-by plain tuple comparison of (unvisited, total distance) — no penalty constants involved.
+by plain tuple comparison of (minus the score visited in exact units, total distance) — no penalty constants
+involved.
 """
 from __future__ import annotations
 
@@ -45,8 +46,7 @@ def solve(problem: VspProblem) -> VisitPlan:
         if any(s not in table for s, table in zip(sets, per_glider)):
             continue
         routes = [table[s] for s, table in zip(sets, per_glider)]
-        visited = sum(1 for s in sets for j in s if j < problem.n_ip)
-        key = (problem.n_ip - visited, sum(length for length, _ in routes))
+        key = (-sum(problem.visited_units(s) for s in sets), sum(length for length, _ in routes))
         if best_key is None or key < best_key:
             best_key, best_sequences = key, [seq for _, seq in routes]
     stats = {"time_s": time.perf_counter() - started, "assignments": assignments,

@@ -9,7 +9,7 @@ ComputeShortestPath repairs the g/rhs values instead of searching from scratch.
 Choices where the thesis is silent:
 
 * The many goal nodes of Gamma_L (sequences ending at the goal) feed one virtual vertex ``SUPER`` through an edge
-  costing P * (assigned interest points the sequence misses), so LPA*'s single-goal form applies; assigning an
+  costing P * (score of the assigned interest points the sequence misses, in exact units), so LPA*'s single-goal form applies; assigning an
   interest point raises those edge costs, which LPA* handles as ordinary cost increases.
 * P is the P_L of the glider with every thermal assigned (it must only exceed any feasible route length), so that
   assigning a thermal changes no edge cost into SUPER.
@@ -38,10 +38,10 @@ class LpaGraph:
     def __init__(self, lower: "LpaLowerLevel", glider: int):
         self.lower, self.glider = lower, glider
         self.assigned: frozenset = frozenset()
-        self.n_assigned_ip = 0
+        self.assigned_units = 0
         self.g: dict = {}
         self.rhs: dict = {(): 0.0}                       # Initialize(), lines {02}-{05}
-        self.goal_terms: dict = {}     # goal vertex -> g - P * interest points on it (SUPER's rhs, less a constant)
+        self.goal_terms: dict = {}     # goal vertex -> g - P * score on it (SUPER's rhs, less a constant)
         self.goal_heap: list = []
         self.queued: dict = {}
         self.heap: list = []
@@ -50,7 +50,7 @@ class LpaGraph:
     def copy(self) -> "LpaGraph":
         other = object.__new__(LpaGraph)
         other.lower, other.glider, other.assigned = self.lower, self.glider, self.assigned
-        other.n_assigned_ip = self.n_assigned_ip
+        other.assigned_units = self.assigned_units
         other.g, other.rhs = dict(self.g), dict(self.rhs)
         other.goal_terms, other.goal_heap = dict(self.goal_terms), list(self.goal_heap)
         other.queued, other.heap = dict(self.queued), list(self.heap)
@@ -61,7 +61,7 @@ class LpaGraph:
         """Edge cost c(u, v) under the current assignment (feasibility pruning of Algorithm 1 included)."""
         gl = self.glider
         if v is SUPER:
-            return self.lower.penalty[gl] * (self.n_assigned_ip - self.lower.visited_ip(u))
+            return self.lower.penalty[gl] * (self.assigned_units - self.lower.visited_units(u))
         j = v[-1]
         if j != GOAL and j not in self.assigned:
             return INF
@@ -102,7 +102,7 @@ class LpaGraph:
     def update_vertex(self, u: tuple) -> None:                                          # {06}-{08}
         if u is SUPER:
             best = self._best_goal()
-            self.rhs[u] = INF if best is None else self.goal_terms[best] + self._penalty * self.n_assigned_ip
+            self.rhs[u] = INF if best is None else self.goal_terms[best] + self._penalty * self.assigned_units
         elif u != ():
             self.rhs[u] = self.g.get(u[:-1], INF) + self.cost(u[:-1], u)
         self.queued.pop(u, None)
@@ -118,7 +118,7 @@ class LpaGraph:
         self.g[u] = value
         if u is not SUPER and u and u[-1] == GOAL:
             if value < INF:
-                self.goal_terms[u] = value - self._penalty * self.lower.visited_ip(u)
+                self.goal_terms[u] = value - self._penalty * self.lower.visited_units(u)
                 heapq.heappush(self.goal_heap, (self.goal_terms[u], next(self.lower.tie), u))
             else:
                 self.goal_terms.pop(u, None)
@@ -154,7 +154,7 @@ class LpaGraph:
     def assign(self, waypoint: int) -> None:
         """Edges into ``waypoint`` become finite ({21}-{23}); an interest point also raises SUPER's edges."""
         self.assigned = self.assigned | {waypoint}
-        self.n_assigned_ip += waypoint < self.lower.problem.n_ip
+        self.assigned_units += int(self.lower.problem.units[waypoint])
         for u in [v for v, gv in self.g.items() if gv < INF and v is not SUPER]:
             if (not u or u[-1] != GOAL) and waypoint not in u:
                 self.update_vertex(u + (waypoint,))
@@ -164,12 +164,11 @@ class LpaGraph:
 
     def result(self) -> LowerResult:
         p = self.lower.problem
-        n_ip = sum(1 for j in self.assigned if j < p.n_ip)
         if self.g.get(SUPER, INF) == INF:
-            return direct_result(p, self.glider, n_ip)
+            return direct_result(p, self.glider, self.assigned_units)
         best = self._best_goal()
         seq = best[:-1]
-        return LowerResult(seq, self.g[best], n_ip - self.lower.visited_ip(seq))
+        return LowerResult(seq, self.g[best], self.assigned_units - self.lower.visited_units(seq))
 
 
 class LpaLowerLevel:
@@ -201,8 +200,9 @@ class LpaLowerLevel:
                 self._prefix[key] = (travelled + leg, budget + float(self.problem.delta[last]))
         return self._prefix[key]
 
-    def visited_ip(self, seq: tuple) -> int:
-        return sum(1 for j in seq if 0 <= j < self.problem.n_ip)
+    def visited_units(self, seq: tuple) -> int:
+        """Score of the interest points on a sequence, in exact units (GOAL, -1, scores nothing)."""
+        return self.problem.visited_units(j for j in seq if j != GOAL)
 
     def root(self, glider: int):
         graph = LpaGraph(self, glider)

@@ -3,17 +3,39 @@
 Semantics (chapter 2 of the thesis, made precise): each glider flies start -> distinct waypoints -> goal.
 Reaching each next point, the goal included, is feasible when the cumulative straight-line distance so far is
 at most the glider's range epsilon plus the Delta of the thermals it visited strictly before that point. Each
-waypoint serves at most one glider. Objective: fewest unvisited interest points, then least total distance.
+waypoint serves at most one glider. Objective: the greatest total score of the interest points visited (every
+point scores 1 unless the scenario says otherwise), then the least total distance.
+
+Scores are compared exactly, as integers: ``score_units`` expresses each score in steps of 10^-6 of the largest
+score, divided by their greatest common divisor (so equal scores are 1 unit each and the thesis objective, the
+count of points visited, is unchanged). Two scores closer than a millionth of the largest are the same score.
 """
 from __future__ import annotations
 
 import itertools
 import math
 from dataclasses import dataclass, field
+from functools import reduce
 
 import numpy as np
 
 from planner.scenario import Scenario
+
+SCORE_STEPS = 10**6
+
+
+class ProblemTooLarge(ValueError):
+    """A solver refuses an instance past its size limit (the message names the size and what to use instead)."""
+
+
+def score_units(score: np.ndarray) -> np.ndarray:
+    """Scores as exact integers (see the module docstring); thermals (score 0) stay 0."""
+    top = float(score.max(initial=0.0))
+    if top <= 0.0:
+        return np.zeros(len(score), dtype=np.int64)
+    steps = np.rint(score / top * SCORE_STEPS).astype(np.int64)
+    steps[(score > 0) & (steps == 0)] = 1
+    return steps // max(reduce(math.gcd, steps.tolist(), 0), 1)
 
 
 @dataclass(frozen=True)
@@ -27,6 +49,13 @@ class VspProblem:
     to_goal: np.ndarray        # (n_v, n_wp) distance to each glider's goal
     start_goal: np.ndarray     # (n_v,) direct distance start -> goal
     energy: np.ndarray         # (n_v,) range epsilon of each glider
+    score: np.ndarray | None = None   # (n_wp,) score of each waypoint (0 for thermals); None: 1 per interest point
+    units: np.ndarray = field(init=False, repr=False)   # (n_wp,) the scores as exact integers
+
+    def __post_init__(self):
+        if self.score is None:
+            object.__setattr__(self, "score", (np.arange(self.n_wp) < self.n_ip).astype(float))
+        object.__setattr__(self, "units", score_units(self.score))
 
     @property
     def n_wp(self) -> int:
@@ -41,12 +70,17 @@ class VspProblem:
         """P_U of eq. 2.4.11: more than all the energy the team could ever have."""
         return float(self.energy.sum() + self.delta.sum() + 1.0)
 
+    def visited_units(self, waypoints) -> int:
+        """Total score, in exact units, of these waypoints."""
+        return int(sum(int(self.units[j]) for j in waypoints))
+
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> "VspProblem":
         wp = np.array([w.at for w in scenario.waypoints], dtype=float).reshape(-1, 2)
         starts = np.array([g.start for g in scenario.gliders], dtype=float)
         goals = np.array([g.goal for g in scenario.gliders], dtype=float)
         delta = np.array([0.0] * len(scenario.interest_points) + [t.energy_m for t in scenario.thermals])
+        score = np.array([p.score for p in scenario.interest_points] + [0.0] * len(scenario.thermals))
         return cls(
             n_ip=len(scenario.interest_points),
             delta=delta,
@@ -55,6 +89,7 @@ class VspProblem:
             to_goal=np.linalg.norm(goals[:, None, :] - wp[None, :, :], axis=-1),
             start_goal=np.linalg.norm(starts - goals, axis=-1),
             energy=np.array([g.energy_m for g in scenario.gliders], dtype=float),
+            score=score,
         )
 
     def min_separation(self, glider: int, waypoints) -> float:
@@ -88,6 +123,8 @@ class VisitPlan:
     costs: tuple[float, ...] | None
     n_ip: int
     stats: dict = field(default_factory=dict)
+    score: tuple[float, ...] = ()      # per waypoint, as in the problem
+    units: tuple[int, ...] = ()        # per waypoint, exact (VspProblem.units)
 
     @property
     def feasible(self) -> bool:
@@ -102,11 +139,23 @@ class VisitPlan:
     def total_cost(self) -> float:
         return math.fsum(self.costs) if self.costs else math.inf
 
+    @property
+    def visited(self) -> tuple[int, ...]:
+        return tuple(j for seq in self.sequences or () for j in seq)
+
+    @property
+    def total_score(self) -> float:
+        return math.fsum(self.score[j] for j in self.visited)
+
+    @property
+    def unvisited_score(self) -> float:
+        return math.fsum(self.score[j] for j in self.unvisited)
+
     def objective(self) -> tuple[int, float]:
-        """(unvisited interest points, total distance), compared lexicographically."""
+        """(minus the total score in exact units, total distance), compared lexicographically."""
         if not self.feasible:
-            return (self.n_ip + 1, math.inf)
-        return (len(self.unvisited), self.total_cost)
+            return (1, math.inf)
+        return (-sum(self.units[j] for j in self.visited), self.total_cost)
 
     def check(self, problem: VspProblem) -> None:
         """Raise AssertionError unless every route is feasible, waypoints are disjoint and costs are right."""
@@ -121,7 +170,8 @@ class VisitPlan:
 
 
 def infeasible_plan(solver: str, problem: VspProblem, stats: dict) -> VisitPlan:
-    return VisitPlan(solver, None, None, problem.n_ip, stats)
+    return VisitPlan(solver, None, None, problem.n_ip, stats, tuple(problem.score.tolist()),
+                     tuple(problem.units.tolist()))
 
 
 def plan_from_sequences(solver: str, problem: VspProblem, sequences, stats: dict) -> VisitPlan:
@@ -130,4 +180,5 @@ def plan_from_sequences(solver: str, problem: VspProblem, sequences, stats: dict
     costs = tuple(problem.route_length(g, seq) for g, seq in enumerate(sequences))
     if any(c is None for c in costs):
         raise AssertionError(f"{solver} produced an infeasible route: {sequences}")
-    return VisitPlan(solver, sequences, costs, problem.n_ip, stats)
+    return VisitPlan(solver, sequences, costs, problem.n_ip, stats, tuple(problem.score.tolist()),
+                     tuple(problem.units.tolist()))
