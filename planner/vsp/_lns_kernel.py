@@ -1,0 +1,620 @@
+"""Compiled core of the large-neighbourhood search (``planner.vsp.lns``): moves on routes with thermals.
+
+Everything here works on two tuples of arrays, so that numba compiles it once (``cache=True``):
+
+* the problem ``P = (dist, from_start, to_goal, start_goal, energy, delta, units)``; ``delta`` is per glider,
+  shape (n_v, n_wp), and no leg cost is assumed symmetric (every cost is read in the direction flown);
+* a solution ``S = (seq, length, owner, arrive, budget, slack, cost)``: glider g flies ``seq[g, :length[g]]``;
+  ``arrive[g, k]`` is the distance flown on reaching position k (k = length is the goal), ``budget[g, k]`` the
+  energy available there (the range plus the Delta of the thermals before k) and ``slack[g, k]`` the least
+  ``budget - arrive`` from k to the goal. With these, inserting or removing a waypoint is checked in O(1): it
+  changes the distance of every later point by the same amount and their budget by the waypoint's Delta.
+
+Every route change is re-evaluated exactly (``refresh``, the additions in the order of ``VspProblem.route_length``)
+and undone when that says infeasible, so a float rounding in an O(1) check can never let an infeasible route
+through. The random numbers come from numba's generator, seeded by ``seed``: a run is a pure function of the
+problem, the seed and the number of iterations.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+IMPROVE = 1e-9     # a cost change smaller than this is no improvement (no cycling on rounding)
+
+
+@njit(cache=True)
+def seed(value):
+    np.random.seed(value)
+
+
+@njit(cache=True)
+def leg(P, g, a, b):
+    """Cost of flying a -> b for glider g; -1 stands for its start (as a) or its goal (as b)."""
+    dist, from_start, to_goal, start_goal = P[0], P[1], P[2], P[3]
+    if a < 0:
+        return start_goal[g] if b < 0 else from_start[g, b]
+    return to_goal[g, a] if b < 0 else dist[a, b]
+
+
+@njit(cache=True)
+def refresh(P, S, g):
+    """Recompute glider g's arrays and cost exactly; True when its route is feasible."""
+    energy, delta = P[4], P[5]
+    seq, length, arrive, budget, slack, cost = S[0], S[1], S[3], S[4], S[5], S[6]
+    travelled, available, last = 0.0, energy[g], -1
+    m = length[g]
+    for k in range(m):
+        j = seq[g, k]
+        travelled += leg(P, g, last, j)
+        arrive[g, k] = travelled
+        budget[g, k] = available
+        available += delta[g, j]
+        last = j
+    travelled += leg(P, g, last, -1)
+    arrive[g, m], budget[g, m] = travelled, available
+    least = np.inf
+    for k in range(m, -1, -1):
+        least = min(least, budget[g, k] - arrive[g, k])
+        slack[g, k] = least
+    cost[g] = travelled
+    return least >= 0.0
+
+
+@njit(cache=True)
+def evaluate(P, g, order, m):
+    """(cost, feasible) of glider g flying order[:m], without touching any solution."""
+    energy, delta = P[4], P[5]
+    travelled, available, last, ok = 0.0, energy[g], -1, True
+    for k in range(m):
+        j = order[k]
+        travelled += leg(P, g, last, j)
+        ok = ok and travelled <= available
+        available += delta[g, j]
+        last = j
+    travelled += leg(P, g, last, -1)
+    return travelled, ok and travelled <= available
+
+
+@njit(cache=True)
+def neighbours(P, S, g, p):
+    """The points before and after position p of route g (-1: start or goal)."""
+    seq, length = S[0], S[1]
+    before = seq[g, p - 1] if p > 0 else -1
+    after = seq[g, p] if p < length[g] else -1
+    return before, after
+
+
+@njit(cache=True)
+def insertion(P, S, g, j):
+    """Cheapest feasible position of waypoint j in route g: (position, added cost), or (-1, inf)."""
+    delta = P[5]
+    arrive, budget, slack, length = S[3], S[4], S[5], S[1]
+    best_p, best_add = -1, np.inf
+    for p in range(length[g] + 1):
+        before, after = neighbours(P, S, g, p)
+        into = leg(P, g, before, j)
+        add = into + leg(P, g, j, after) - leg(P, g, before, after)
+        reached = (arrive[g, p - 1] if p > 0 else 0.0) + into
+        if add < best_add and reached <= budget[g, p] and add - delta[g, j] <= slack[g, p]:
+            best_p, best_add = p, add
+    return best_p, best_add
+
+
+@njit(cache=True)
+def removal_saving(P, S, g, p):
+    """Cost saved by removing position p of route g, or -inf when the rest of the route would be infeasible."""
+    delta = P[5]
+    seq, slack = S[0], S[5]
+    j = seq[g, p]
+    before = seq[g, p - 1] if p > 0 else -1
+    after = seq[g, p + 1] if p + 1 < S[1][g] else -1
+    saving = leg(P, g, before, j) + leg(P, g, j, after) - leg(P, g, before, after)
+    if slack[g, p + 1] + saving - delta[g, j] < 0.0:
+        return -np.inf
+    return saving
+
+
+@njit(cache=True)
+def insert(P, S, g, p, j):
+    seq, length, owner = S[0], S[1], S[2]
+    for k in range(length[g], p, -1):
+        seq[g, k] = seq[g, k - 1]
+    seq[g, p] = j
+    length[g] += 1
+    owner[j] = g
+    return refresh(P, S, g)
+
+
+@njit(cache=True)
+def remove(P, S, g, p):
+    seq, length, owner = S[0], S[1], S[2]
+    owner[seq[g, p]] = -1
+    for k in range(p, length[g] - 1):
+        seq[g, k] = seq[g, k + 1]
+    length[g] -= 1
+    return refresh(P, S, g)
+
+
+@njit(cache=True)
+def position(S, g, j):
+    seq, length = S[0], S[1]
+    for k in range(length[g]):
+        if seq[g, k] == j:
+            return k
+    return -1
+
+
+@njit(cache=True)
+def try_remove(P, S, j):
+    """Remove waypoint j from its route if the route stays feasible; True when removed."""
+    g = S[2][j]
+    p = position(S, g, j)
+    if removal_saving(P, S, g, p) == -np.inf:
+        return False
+    if remove(P, S, g, p):
+        return True
+    insert(P, S, g, p, j)
+    return False
+
+
+# --- repair -------------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def fill_column(P, S, g, cand, pos, add):
+    """Best insertion of every free interest point into route g (the cache of ``repair``)."""
+    units, owner = P[6], S[2]
+    for j in range(len(units)):
+        if owner[j] < 0 and units[j] > 0 and cand[j]:
+            pos[j, g], add[j, g] = insertion(P, S, g, j)
+
+
+@njit(cache=True)
+def insert_points(P, S, noise, cand):
+    """Greedy insertion of free interest points by score per added cost (perturbed by ``noise``)."""
+    units, owner = P[6], S[2]
+    n, n_v = len(units), len(S[1])
+    pos = np.full((n, n_v), -1, dtype=np.int64)
+    add = np.full((n, n_v), np.inf)
+    for g in range(n_v):
+        fill_column(P, S, g, cand, pos, add)
+    inserted = 0
+    while True:
+        best_j, best_g, best_value = -1, -1, -1.0
+        for j in range(n):
+            if owner[j] >= 0 or units[j] == 0 or not cand[j]:
+                continue
+            g = np.argmin(add[j])
+            if pos[j, g] < 0:
+                continue
+            value = units[j] / max(add[j, g], 1e-9) * (1.0 + noise * (2.0 * np.random.random() - 1.0))
+            if value > best_value:
+                best_j, best_g, best_value = j, g, value
+        if best_j < 0:
+            return inserted
+        if insert(P, S, best_g, pos[best_j, best_g], best_j):
+            inserted += 1
+        else:                                     # rounding made the O(1) check wrong: undo, never retry
+            remove(P, S, best_g, position(S, best_g, best_j))
+            cand[best_j] = False
+        fill_column(P, S, best_g, cand, pos, add)
+
+
+@njit(cache=True)
+def best_thermal(P, S, used):
+    """The free thermal insertion that adds the most net range (Delta - added cost > 0): (g, p, t) or -1s."""
+    delta, units, owner = P[5], P[6], S[2]
+    best = (-1, -1, -1)
+    best_gain = 0.0
+    for t in range(len(units)):
+        if owner[t] >= 0 or units[t] > 0 or used[t]:
+            continue
+        for g in range(len(S[1])):
+            p, add = insertion(P, S, g, t)
+            if p >= 0 and delta[g, t] - add > best_gain:
+                best, best_gain = (g, p, t), delta[g, t] - add
+    return best
+
+
+@njit(cache=True)
+def repair(P, S, noise, thermal_tries):
+    """Insert interest points greedily; when none fits, add thermals (up to ``thermal_tries`` in a chain, since
+    one may not be enough) and keep them only if they let a point in."""
+    n = len(P[6])
+    cand = np.ones(n, dtype=np.bool_)
+    used = np.zeros(n, dtype=np.bool_)
+    inserted = insert_points(P, S, noise, cand)
+    pending = np.full(thermal_tries, -1, dtype=np.int64)
+    n_pending = 0
+    for _ in range(thermal_tries):
+        g, p, t = best_thermal(P, S, used)
+        if t < 0:
+            break
+        used[t] = True
+        if not insert(P, S, g, p, t):
+            remove(P, S, g, p)
+            continue
+        pending[n_pending] = t
+        n_pending += 1
+        gained = insert_points(P, S, noise, cand)
+        if gained > 0:
+            n_pending = 0
+        inserted += gained
+    for k in range(n_pending - 1, -1, -1):
+        try_remove(P, S, pending[k])
+    return inserted
+
+
+@njit(cache=True)
+def add_random_thermals(P, S, count):
+    """Insert up to ``count`` random free thermals at their cheapest feasible places: the range they add may let
+    the repair reach points no single greedy thermal would (the useless ones are dropped afterwards)."""
+    units, owner = P[6], S[2]
+    free = np.nonzero((owner < 0) & (units == 0))[0]
+    np.random.shuffle(free)
+    for t in free[:count]:
+        best_g, best_p, best_add = -1, -1, np.inf
+        for g in range(len(S[1])):
+            p, add = insertion(P, S, g, t)
+            if p >= 0 and add < best_add:
+                best_g, best_p, best_add = g, p, add
+        if best_g >= 0 and not insert(P, S, best_g, best_p, t):
+            remove(P, S, best_g, best_p)
+
+
+@njit(cache=True)
+def drop_useless_thermals(P, S):
+    """Remove every thermal whose removal keeps its route feasible and shortens it."""
+    units, seq, length = P[6], S[0], S[1]
+    for g in range(len(length)):
+        p = 0
+        while p < length[g]:
+            j = seq[g, p]
+            if units[j] == 0 and removal_saving(P, S, g, p) > IMPROVE:
+                if remove(P, S, g, p):
+                    continue
+                insert(P, S, g, p, j)
+            p += 1
+
+
+# --- local search (cost only; the score is kept) -------------------------------------------------------------
+
+@njit(cache=True)
+def apply_order(P, S, g, order, m):
+    """Replace route g by order[:m] if that is feasible (exactly); True when replaced."""
+    seq, length = S[0], S[1]
+    old = seq[g, :length[g]].copy()
+    seq[g, :m] = order[:m]
+    length[g] = m
+    if refresh(P, S, g):
+        return True
+    seq[g, :len(old)] = old
+    length[g] = len(old)
+    refresh(P, S, g)
+    return False
+
+
+@njit(cache=True)
+def two_opt(P, S, g):
+    """Reverse a segment when that shortens the route (costs read in the flown direction); first improvement."""
+    seq, length = S[0], S[1]
+    dist = P[0]
+    improved = False
+    again = True
+    while again:
+        again = False
+        m = length[g]
+        for i in range(m - 1):
+            before = seq[g, i - 1] if i > 0 else -1
+            forward, backward = 0.0, 0.0
+            for k in range(i + 1, m):
+                a, b = seq[g, k - 1], seq[g, k]
+                forward += dist[a, b]
+                backward += dist[b, a]
+                after = seq[g, k + 1] if k + 1 < m else -1
+                old = leg(P, g, before, seq[g, i]) + forward + leg(P, g, b, after)
+                new = leg(P, g, before, b) + backward + leg(P, g, seq[g, i], after)
+                if new < old - IMPROVE:
+                    order = seq[g, :m].copy()
+                    order[i:k + 1] = order[i:k + 1][::-1].copy()
+                    if apply_order(P, S, g, order, m):
+                        improved = again = True
+                        break
+            if again:
+                break
+    return improved
+
+
+@njit(cache=True)
+def or_opt(P, S, g):
+    """Move a segment of 1-3 points elsewhere in its route when that shortens it; first improvement."""
+    seq, length = S[0], S[1]
+    improved = False
+    again = True
+    while again:
+        again = False
+        m = length[g]
+        for size in range(1, 4):
+            for i in range(m - size + 1):
+                first, last = seq[g, i], seq[g, i + size - 1]
+                before = seq[g, i - 1] if i > 0 else -1
+                after = seq[g, i + size] if i + size < m else -1
+                saved = leg(P, g, before, first) + leg(P, g, last, after) - leg(P, g, before, after)
+                rest = np.concatenate((seq[g, :i], seq[g, i + size:m]))
+                for q in range(len(rest) + 1):
+                    if q == i:
+                        continue
+                    u = rest[q - 1] if q > 0 else -1
+                    v = rest[q] if q < len(rest) else -1
+                    added = leg(P, g, u, first) + leg(P, g, last, v) - leg(P, g, u, v)
+                    if added < saved - IMPROVE:
+                        order = np.concatenate((rest[:q], seq[g, i:i + size], rest[q:]))
+                        if apply_order(P, S, g, order, m):
+                            improved = again = True
+                            break
+                if again:
+                    break
+            if again:
+                break
+    return improved
+
+
+@njit(cache=True)
+def relocate(P, S):
+    """Move one waypoint to another glider's route when that shortens the total; first improvement."""
+    seq, length = S[0], S[1]
+    n_v = len(length)
+    for a in range(n_v):
+        for p in range(length[a]):
+            j = seq[a, p]
+            saving = removal_saving(P, S, a, p)
+            if saving == -np.inf:
+                continue
+            for b in range(n_v):
+                if b == a:
+                    continue
+                q, added = insertion(P, S, b, j)
+                if q >= 0 and added < saving - IMPROVE:
+                    if not remove(P, S, a, p):
+                        insert(P, S, a, p, j)
+                        continue
+                    if insert(P, S, b, q, j):
+                        return True
+                    remove(P, S, b, q)
+                    insert(P, S, a, p, j)
+    return False
+
+
+@njit(cache=True)
+def swap_between(P, S):
+    """Exchange two waypoints of two gliders when that shortens the total; first improvement."""
+    seq, length = S[0], S[1]
+    n_v = len(length)
+    for a in range(n_v):
+        for b in range(a + 1, n_v):
+            for p in range(length[a]):
+                u = seq[a, p]
+                ua = seq[a, p - 1] if p > 0 else -1
+                ub = seq[a, p + 1] if p + 1 < length[a] else -1
+                for q in range(length[b]):
+                    v = seq[b, q]
+                    va = seq[b, q - 1] if q > 0 else -1
+                    vb = seq[b, q + 1] if q + 1 < length[b] else -1
+                    change = (leg(P, a, ua, v) + leg(P, a, v, ub) - leg(P, a, ua, u) - leg(P, a, u, ub)
+                              + leg(P, b, va, u) + leg(P, b, u, vb) - leg(P, b, va, v) - leg(P, b, v, vb))
+                    if change < -IMPROVE and swap_if_feasible(P, S, a, p, b, q):
+                        return True
+    return False
+
+
+@njit(cache=True)
+def swap_if_feasible(P, S, a, p, b, q):
+    """Exchange position p of route a with position q of route b if both stay feasible and the total shrinks."""
+    seq, owner, cost = S[0], S[2], S[6]
+    u, v = seq[a, p], seq[b, q]
+    before = cost[a] + cost[b]
+    seq[a, p], seq[b, q] = v, u
+    owner[u], owner[v] = b, a
+    if refresh(P, S, a) & refresh(P, S, b) and cost[a] + cost[b] < before - IMPROVE:
+        return True
+    seq[a, p], seq[b, q] = u, v
+    owner[u], owner[v] = a, b
+    refresh(P, S, a)
+    refresh(P, S, b)
+    return False
+
+
+@njit(cache=True)
+def exchange_free(P, S):
+    """Put a free waypoint in a visited one's place when that scores more, or scores the same for less distance
+    (a thermal for another thermal, say); first improvement."""
+    units, seq, length, owner = P[6], S[0], S[1], S[2]
+    for g in range(len(length)):
+        m = length[g]
+        for p in range(m):
+            j = seq[g, p]
+            before = seq[g, p - 1] if p > 0 else -1
+            after = seq[g, p + 1] if p + 1 < m else -1
+            here = leg(P, g, before, j) + leg(P, g, j, after)
+            for t in range(len(units)):
+                if owner[t] >= 0 or units[t] < units[j]:
+                    continue
+                change = leg(P, g, before, t) + leg(P, g, t, after) - here
+                if units[t] == units[j] and change >= -IMPROVE:
+                    continue
+                seq[g, p] = t
+                if refresh(P, S, g):
+                    owner[j], owner[t] = -1, g
+                    return True
+                seq[g, p] = j
+                refresh(P, S, g)
+    return False
+
+
+@njit(cache=True)
+def local_search(P, S):
+    """Shorten routes (2-opt, or-opt, relocate, swap, exchange with a free waypoint) until none of them helps; the
+    score never falls."""
+    for _ in range(50):
+        changed = False
+        for g in range(len(S[1])):
+            changed |= two_opt(P, S, g)
+            changed |= or_opt(P, S, g)
+        changed |= relocate(P, S)
+        changed |= swap_between(P, S)
+        changed |= exchange_free(P, S)
+        if not changed:
+            return
+
+
+# --- destroy -------------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def visited(S):
+    return np.nonzero(S[2] >= 0)[0]
+
+
+@njit(cache=True)
+def remove_all(P, S, nodes):
+    """Remove these waypoints where feasible; a thermal still needed is tried again after the others left."""
+    failed = np.zeros(len(nodes), dtype=np.bool_)
+    for i, j in enumerate(nodes):
+        failed[i] = not try_remove(P, S, j)
+    for i, j in enumerate(nodes):
+        if failed[i]:
+            try_remove(P, S, j)
+
+
+@njit(cache=True)
+def destroy_random(P, S, count):
+    nodes = visited(S)
+    np.random.shuffle(nodes)
+    remove_all(P, S, nodes[:count])
+
+
+@njit(cache=True)
+def destroy_worst(P, S, count):
+    """Remove the points that save the most distance per unit of score (thermals: per their Delta)."""
+    units, delta = P[6], P[5]
+    nodes = visited(S)
+    ratio = np.empty(len(nodes))
+    for i, j in enumerate(nodes):
+        g = S[2][j]
+        saving = removal_saving(P, S, g, position(S, g, j))
+        worth = units[j] if units[j] > 0 else delta[g, j]
+        ratio[i] = -saving / max(worth, 1e-9) * (0.7 + 0.6 * np.random.random())
+    remove_all(P, S, nodes[np.argsort(ratio)[:count]])
+
+
+@njit(cache=True)
+def destroy_related(P, S, count):
+    """Remove the visited points nearest a random point (visited or not): room for a cluster to change hands."""
+    dist = P[0]
+    nodes = visited(S)
+    centre = np.random.randint(len(P[6]))
+    closeness = np.empty(len(nodes))
+    for i, j in enumerate(nodes):
+        closeness[i] = dist[centre, j] + dist[j, centre]
+    remove_all(P, S, nodes[np.argsort(closeness)[:count]])
+
+
+@njit(cache=True)
+def destroy_route(P, S):
+    """Empty one glider's route as far as feasibility allows."""
+    seq, length = S[0], S[1]
+    g = np.random.randint(len(length))
+    remove_all(P, S, seq[g, :length[g]].copy()[::-1])
+
+
+@njit(cache=True)
+def destroy(P, S, operator, count):
+    if operator == 0:
+        destroy_random(P, S, count)
+    elif operator == 1:
+        destroy_worst(P, S, count)
+    elif operator == 2:
+        destroy_related(P, S, count)
+    else:
+        destroy_route(P, S)
+
+
+# --- the search ----------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def totals(P, S):
+    units = P[6]
+    score = 0
+    for j in visited(S):
+        score += units[j]
+    return score, S[6].sum()
+
+
+@njit(cache=True)
+def better(score_a, cost_a, score_b, cost_b):
+    return score_a > score_b or (score_a == score_b and cost_a < cost_b - IMPROVE)
+
+
+@njit(cache=True)
+def copy_into(dst, src):
+    dst[0][...] = src[0]
+    dst[1][...] = src[1]
+    dst[2][...] = src[2]
+    dst[3][...] = src[3]
+    dst[4][...] = src[4]
+    dst[5][...] = src[5]
+    dst[6][...] = src[6]
+
+
+@njit(cache=True)
+def improve(P, S):
+    """Repair, shorten, repair again: the common tail of every iteration and of the start."""
+    repair(P, S, 0.0, 3)
+    local_search(P, S)
+    repair(P, S, 0.0, 3)
+    drop_useless_thermals(P, S)
+
+
+@njit(cache=True)
+def iterate(P, current, best, trial, iterations, temperature, reset_after, since_best):
+    """Run ``iterations`` destroy-repair steps with simulated-annealing acceptance.
+
+    A worse plan is accepted with probability exp(-loss / temperature), where the loss counts the score lost in
+    points of the top score plus the distance added in mean legs of the current plan (so a plan one average leg
+    longer is as unwelcome as one losing a top point). After ``reset_after`` steps without a new best the search
+    restarts from the best. Returns (the number of steps without a new best, whether the best changed).
+    """
+    units = P[6]
+    top = max(units.max(), 1)
+    cur_score, cur_cost = totals(P, current)
+    best_score, best_cost = totals(P, best)
+    found = False
+    for _ in range(iterations):
+        copy_into(trial, current)
+        n_visited = len(visited(trial))
+        count = 1 + np.random.randint(max(2, min(n_visited, 3 + n_visited // 6)))
+        roll = np.random.random()
+        operator = 0 if roll < 0.35 else 1 if roll < 0.6 else 2 if roll < 0.95 else 3
+        destroy(P, trial, operator, count)
+        if np.random.random() < 0.3:
+            add_random_thermals(P, trial, 1 + np.random.randint(2))
+        repair(P, trial, 0.3 * np.random.random(), 3)
+        improve(P, trial)
+        score, cost = totals(P, trial)
+        accept = not better(cur_score, cur_cost, score, cost)
+        if not accept:
+            mean_leg = cur_cost / (len(visited(current)) + len(current[1]))
+            loss = (cur_score - score) / top + max(cost - cur_cost, 0.0) / mean_leg
+            accept = np.random.random() < np.exp(-loss / temperature)
+        if accept:
+            copy_into(current, trial)
+            cur_score, cur_cost = score, cost
+        if better(score, cost, best_score, best_cost):
+            copy_into(best, trial)
+            best_score, best_cost = score, cost
+            since_best, found = 0, True
+        else:
+            since_best += 1
+            if since_best % reset_after == 0:
+                copy_into(current, best)
+                cur_score, cur_cost = best_score, best_cost
+    return since_best, found

@@ -1,0 +1,160 @@
+"""Anytime VSP for large missions (20-200 waypoints): adaptive large-neighbourhood search with route local search.
+
+Same problem, feasibility rule and objective as the exact solvers (greatest score, then least distance; thermals
+refill range): this solver trades the proof of optimality for scale. Design (after the destroy-and-repair
+searches that lead the Team Orienteering Problem literature, and PyVRP's route operators):
+
+* start: every glider that cannot fly straight to its goal first gets the shortest chain of thermals that makes
+  it reachable (a best-first search; gliders are tried in turn so that they do not compete for one thermal);
+* each iteration removes a few waypoints (at random, the worst score per distance saved, a cluster around a
+  random point, or one whole route), re-inserts interest points greedily by score per added distance (with
+  noise), adds a thermal where the net range it gives lets more points in, shortens every route (2-opt, or-opt,
+  relocate and swap between gliders, costs always read in the direction flown) and inserts again;
+* acceptance by simulated annealing on the score, restarting from the best after a stretch without progress.
+
+The moves live in :mod:`planner.vsp._lns_kernel`, compiled by numba (cached on disk after the first run).
+
+Stopping, and reproducibility: the search stops after ``iterations`` steps, or after ``patience`` steps without a
+better plan, or at ``time_limit`` seconds of wall time, whichever comes first. The first two are deterministic: a
+run that stops by them is a pure function of the problem and ``seed``. ``stats["stopped_by"]`` says which rule
+ended the run; give ``iterations`` (or a ``patience`` that is reached in time) for results that reproduce.
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+
+import numpy as np
+
+from planner.vsp.problem import VisitPlan, VspProblem, infeasible_plan, plan_from_sequences
+
+DEFAULT_TIME_LIMIT = 5.0
+CHUNK = 16                 # iterations between two looks at the clock
+TEMPERATURE = 0.5          # a point of the top score is lost with probability e^-2 at first
+RESET_AFTER = 400          # steps without a new best before the search restarts from the best
+CHAIN_EXPANSIONS = 20000   # work allowed to the thermal-chain search of one glider
+
+
+def default_patience(problem: VspProblem) -> int:
+    """Steps without progress before stopping: grows with the size, since large missions improve more slowly."""
+    return 1000 + 100 * problem.n_wp
+
+
+def arrays(problem: VspProblem) -> tuple:
+    """The problem as the kernel reads it (``delta`` per glider, so that it may differ between gliders)."""
+    delta = np.broadcast_to(np.atleast_2d(problem.delta), (problem.n_v, problem.n_wp))
+    return (np.ascontiguousarray(problem.dist, dtype=float), np.ascontiguousarray(problem.from_start, dtype=float),
+            np.ascontiguousarray(problem.to_goal, dtype=float), np.ascontiguousarray(problem.start_goal, dtype=float),
+            np.ascontiguousarray(problem.energy, dtype=float), np.ascontiguousarray(delta, dtype=float),
+            np.ascontiguousarray(problem.units, dtype=np.int64))
+
+
+def empty_solution(problem: VspProblem) -> tuple:
+    n_v, n = problem.n_v, problem.n_wp
+    return (np.zeros((n_v, n + 1), dtype=np.int64), np.zeros(n_v, dtype=np.int64), np.full(n, -1, dtype=np.int64),
+            np.zeros((n_v, n + 2)), np.zeros((n_v, n + 2)), np.zeros((n_v, n + 2)), np.zeros(n_v))
+
+
+def thermal_chain(problem: VspProblem, glider: int, banned: set[int]) -> tuple[int, ...] | None:
+    """Least-distance thermal sequence that lets the glider reach its goal (best-first), or None when none is
+    found within CHAIN_EXPANSIONS expansions. Needed only when the goal is out of direct reach."""
+    thermals = [t for t in range(problem.n_ip, problem.n_wp) if t not in banned and problem.delta[t] > 0]
+    tie = itertools.count()
+    open_set = [(0.0, next(tie), (), float(problem.energy[glider]))]
+    seen = set()
+    for _ in range(CHAIN_EXPANSIONS):
+        if not open_set:
+            return None
+        travelled, _, chain, budget = heapq.heappop(open_set)
+        last = chain[-1] if chain else None
+        home = problem.start_goal[glider] if last is None else problem.to_goal[glider, last]
+        if travelled + home <= budget:
+            return chain
+        key = (last, frozenset(chain))
+        if key in seen:
+            continue
+        seen.add(key)
+        for t in thermals:
+            leg = problem.from_start[glider, t] if last is None else problem.dist[last, t]
+            if t not in chain and travelled + leg <= budget:
+                heapq.heappush(open_set, (travelled + leg, next(tie), chain + (t,), budget + problem.delta[t]))
+    return None
+
+
+def initial_chains(problem: VspProblem) -> list[tuple[int, ...]] | None:
+    """A thermal chain per glider (empty when it can fly straight home), no thermal shared; None if not found."""
+    for first in range(problem.n_v):
+        order = list(range(first, problem.n_v)) + list(range(first))
+        chains: dict[int, tuple[int, ...]] = {}
+        for g in order:
+            chain = thermal_chain(problem, g, {t for c in chains.values() for t in c})
+            if chain is None:
+                break
+            chains[g] = chain
+        else:
+            return [chains[g] for g in range(problem.n_v)]
+    return None
+
+
+def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int = 0,
+          iterations: int | None = None, patience: int | None = None) -> VisitPlan:
+    started = time.perf_counter()
+    chains = initial_chains(problem)
+    if chains is None:
+        return infeasible_plan("lns", problem, {"time_s": time.perf_counter() - started,
+                                                "note": "no thermal chain found that brings every glider home"})
+    if problem.n_wp == 0:
+        return plan_from_sequences("lns", problem, chains, {"time_s": time.perf_counter() - started})
+    from planner.vsp import _lns_kernel as kernel   # numba: imported (and compiled or loaded) only when used
+
+    P, current = arrays(problem), empty_solution(problem)
+    for g, chain in enumerate(chains):
+        kernel.refresh(P, current, g)
+        for p, t in enumerate(chain):
+            kernel.insert(P, current, g, p, t)
+    kernel.seed(seed)
+    kernel.improve(P, current)
+    best, trial = [tuple(a.copy() for a in current) for _ in range(2)]
+    run = _Run(started, iterations, patience or default_patience(problem), time_limit)
+    while not run.stop():
+        steps = run.next_chunk()
+        run.since_best, found = kernel.iterate(P, current, best, trial, steps, TEMPERATURE, RESET_AFTER,
+                                               run.since_best)
+        run.done(steps, found)
+    return plan_from_sequences("lns", problem, _sequences(best), run.stats(seed))
+
+
+def _sequences(solution: tuple) -> list[tuple[int, ...]]:
+    seq, length = solution[0], solution[1]
+    return [tuple(int(j) for j in seq[g, :length[g]]) for g in range(len(length))]
+
+
+class _Run:
+    """Book-keeping of the stopping rules and of when the best plan was found."""
+
+    def __init__(self, started: float, iterations: int | None, patience: int, time_limit: float):
+        self.started, self.iterations, self.patience, self.time_limit = started, iterations, patience, time_limit
+        self.count, self.since_best, self.best_at, self.best_time, self.stopped_by = 0, 0, 0, 0.0, ""
+
+    def stop(self) -> bool:
+        if self.iterations is not None and self.count >= self.iterations:
+            self.stopped_by = "iterations"
+        elif self.since_best >= self.patience:
+            self.stopped_by = "patience"
+        elif time.perf_counter() - self.started >= self.time_limit:
+            self.stopped_by = "time-limit"
+        return bool(self.stopped_by)
+
+    def next_chunk(self) -> int:
+        steps = min(CHUNK, self.patience - self.since_best)
+        return steps if self.iterations is None else min(steps, self.iterations - self.count)
+
+    def done(self, steps: int, found: bool) -> None:
+        self.count += steps
+        if found:
+            self.best_at, self.best_time = self.count - self.since_best, time.perf_counter() - self.started
+
+    def stats(self, seed: int) -> dict:
+        return {"time_s": time.perf_counter() - self.started, "iterations": self.count, "seed": seed,
+                "stopped_by": self.stopped_by, "best_iteration": self.best_at, "time_to_best_s": self.best_time}
