@@ -16,7 +16,8 @@ from pathlib import Path
 from planner.plan import (InfeasibleScenario, load_plan, plan_scenario, require_flyable, route_problems_in,
                           summary_lines, write_plan)
 from planner.scenario import ScenarioError, load_scenario
-from planner.vsp import SOLVERS
+from planner.vsp import SOLVERS, lns_options
+from planner.vsp.problem import ProblemTooLarge
 from sim.aircraft import AircraftError
 
 EXIT_BAD_INPUT = 2
@@ -26,10 +27,11 @@ EXIT_FLIGHT_FAILED = 4
 
 def _plan(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    document = plan_scenario(scenario, args.solver, args.vsp_only)
+    with lns_options(time_limit=args.time_limit, seed=args.seed, iterations=args.iterations):
+        document = plan_scenario(scenario, args.solver, args.vsp_only)
     out = Path(args.output) if args.output else Path("out") / scenario.name / "plan.json"
     write_plan(document, out)
-    print("\n".join(summary_lines(document)))
+    print("\n".join(summary_lines(document) + _large_mission_lines(document)))
     print(f"wrote {out}")
     if args.png:
         from sim.pictures import draw_plan   # matplotlib only when a picture is asked for
@@ -39,6 +41,49 @@ def _plan(args: argparse.Namespace) -> int:
     for line in problems:
         print(f"route infeasible: {line}", file=sys.stderr)
     return EXIT_INFEASIBLE if problems else 0
+
+
+def _large_mission_lines(document: dict) -> list[str]:
+    """What ``auto`` chose and why, the score against its upper bound, and how the anytime search stopped."""
+    vsp = document["vsp"]
+    stats, lines = vsp["stats"], [f"  score {vsp['total_score']:g}, unvisited score {vsp['unvisited_score']:g}"]
+    if "auto" in stats:
+        lines.append(f"  auto chose {stats['auto']['chose']}: {stats['auto']['why']}")
+    if "score_bound" in stats:
+        lines.append(f"  lns: upper bound on the score {stats['score_bound']:.6g}; {stats['iterations']} iterations, "
+                     f"stopped by {stats['stopped_by']}, best after {stats['time_to_best_s']:.2f} s")
+    return lines
+
+
+def _import_top(args: argparse.Namespace) -> int:
+    import tomli_w
+
+    from planner.top import TopFormatError, read_top, scenario_document
+
+    try:
+        document = scenario_document(read_top(args.file), args.scale)
+    except (OSError, TopFormatError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.output).write_text(tomli_w.dumps(document), encoding="utf-8")
+    print(f"wrote {args.output}: {len(document['glider'])} gliders, {len(document['interest_point'])} interest points")
+    return 0
+
+
+def _add_large_mission_options(plan: argparse.ArgumentParser) -> None:
+    plan.add_argument("--time-limit", type=float, metavar="S",
+                      help="lns: wall-clock cap in seconds (default 5; runs stopped by it may not reproduce)")
+    plan.add_argument("--seed", type=int, help="lns: random seed (default 0)")
+    plan.add_argument("--iterations", type=int, help="lns: stop after this many iterations (reproducible)")
+
+
+def _add_import_top(commands) -> None:
+    top = commands.add_parser("import-top", help="convert a Team Orienteering Problem instance into a scenario")
+    top.add_argument("file", help="TOP instance (Chao, Golden and Wasil format)")
+    top.add_argument("-o", "--output", required=True, help="scenario TOML to write")
+    top.add_argument("--scale", type=float, default=100.0, help="metres per TOP unit (default 100)")
+    top.set_defaults(run=_import_top)
 
 
 def _fly(args: argparse.Namespace) -> int:
@@ -136,12 +181,15 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     plan = commands.add_parser("plan", help="plan which glider visits which waypoints, and the routes")
     plan.add_argument("scenario", help="scenario TOML file")
-    plan.add_argument("--solver", choices=sorted(SOLVERS), default="auto", help="VSP solver (default: auto = dp)")
+    plan.add_argument("--solver", choices=sorted(SOLVERS), default="auto",
+                      help="VSP solver (default: auto = dp while small, else lns)")
     plan.add_argument("-o", "--output", help="plan JSON path (default out/<scenario>/plan.json)")
     plan.add_argument("--vsp-only", action="store_true", help="stop after visitation sequence planning")
     plan.add_argument("--png", help="draw the plan to this PNG file")
     plan.add_argument("--control-polygons", action="store_true", help="draw the Bezier control polygons too")
+    _add_large_mission_options(plan)
     plan.set_defaults(run=_plan)
+    _add_import_top(commands)
     fly = commands.add_parser("fly", help="plan (or take --plan) and fly every glider in JSBSim")
     fly.add_argument("scenario")
     fly.add_argument("-o", "--output", help="output folder (default out/<scenario>)")
@@ -190,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.run(args)
-    except (ScenarioError, AircraftError) as exc:
+    except (ScenarioError, AircraftError, ProblemTooLarge) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except InfeasibleScenario as exc:

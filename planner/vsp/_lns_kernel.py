@@ -340,14 +340,14 @@ def or_opt(P, S, g):
                 before = seq[g, i - 1] if i > 0 else -1
                 after = seq[g, i + size] if i + size < m else -1
                 saved = leg(P, g, before, first) + leg(P, g, last, after) - leg(P, g, before, after)
-                rest = np.concatenate((seq[g, :i], seq[g, i + size:m]))
-                for q in range(len(rest) + 1):
+                for q in range(m - size + 1):          # gap q of the route without the segment
                     if q == i:
                         continue
-                    u = rest[q - 1] if q > 0 else -1
-                    v = rest[q] if q < len(rest) else -1
+                    u = -1 if q == 0 else seq[g, q - 1] if q - 1 < i else seq[g, q - 1 + size]
+                    v = -1 if q == m - size else seq[g, q] if q < i else seq[g, q + size]
                     added = leg(P, g, u, first) + leg(P, g, last, v) - leg(P, g, u, v)
                     if added < saved - IMPROVE:
+                        rest = np.concatenate((seq[g, :i], seq[g, i + size:m]))
                         order = np.concatenate((rest[:q], seq[g, i:i + size], rest[q:]))
                         if apply_order(P, S, g, order, m):
                             improved = again = True
@@ -425,10 +425,65 @@ def swap_if_feasible(P, S, a, p, b, q):
 
 
 @njit(cache=True)
+def tail_cost(P, S, b, k, a):
+    """Distance of route b's points from position k on, flown by glider a to its own goal (excluding the leg
+    into position k)."""
+    seq, length, arrive, to_goal = S[0], S[1], S[3], P[2]
+    m = length[b]
+    if k == m:
+        return 0.0
+    last = seq[b, m - 1]
+    return arrive[b, m] - to_goal[b, last] - arrive[b, k] + to_goal[a, last]
+
+
+@njit(cache=True)
+def cross_tails(P, S):
+    """2-opt*: glider a keeps its first i points and flies b's tail from k on, and the other way round (the whole
+    routes trade places when i = k = 0); first improvement of the total distance."""
+    seq, length, arrive, cost = S[0], S[1], S[3], S[6]
+    n_v = len(length)
+    for a in range(n_v):
+        for b in range(a + 1, n_v):
+            ma, mb = length[a], length[b]
+            for i in range(ma + 1):
+                head_a = arrive[a, i - 1] if i > 0 else 0.0
+                last_a = seq[a, i - 1] if i > 0 else -1
+                first_a = seq[a, i] if i < ma else -1
+                for k in range(mb + 1):
+                    head_b = arrive[b, k - 1] if k > 0 else 0.0
+                    last_b = seq[b, k - 1] if k > 0 else -1
+                    first_b = seq[b, k] if k < mb else -1
+                    new_a = head_a + leg(P, a, last_a, first_b) + tail_cost(P, S, b, k, a)
+                    new_b = head_b + leg(P, b, last_b, first_a) + tail_cost(P, S, a, i, b)
+                    if new_a + new_b < cost[a] + cost[b] - IMPROVE and trade_tails(P, S, a, i, b, k):
+                        return True
+    return False
+
+
+@njit(cache=True)
+def trade_tails(P, S, a, i, b, k):
+    """Apply the 2-opt* move of ``cross_tails`` if both new routes are feasible."""
+    seq, length, owner = S[0], S[1], S[2]
+    route_a = np.concatenate((seq[a, :i], seq[b, k:length[b]]))
+    route_b = np.concatenate((seq[b, :k], seq[a, i:length[a]]))
+    if not (evaluate(P, a, route_a, len(route_a))[1] and evaluate(P, b, route_b, len(route_b))[1]):
+        return False
+    seq[a, :len(route_a)], length[a] = route_a, len(route_a)
+    seq[b, :len(route_b)], length[b] = route_b, len(route_b)
+    owner[route_a] = a
+    owner[route_b] = b
+    refresh(P, S, a)
+    refresh(P, S, b)
+    return True
+
+
+@njit(cache=True)
 def exchange_free(P, S):
     """Put a free waypoint in a visited one's place when that scores more, or scores the same for less distance
     (a thermal for another thermal, say); first improvement."""
-    units, seq, length, owner = P[6], S[0], S[1], S[2]
+    delta, units = P[5], P[6]
+    seq, length, owner, arrive, budget, slack = S[0], S[1], S[2], S[3], S[4], S[5]
+    improved = False
     for g in range(len(length)):
         m = length[g]
         for p in range(m):
@@ -436,25 +491,32 @@ def exchange_free(P, S):
             before = seq[g, p - 1] if p > 0 else -1
             after = seq[g, p + 1] if p + 1 < m else -1
             here = leg(P, g, before, j) + leg(P, g, j, after)
+            reached = arrive[g, p - 1] if p > 0 else 0.0
             for t in range(len(units)):
                 if owner[t] >= 0 or units[t] < units[j]:
                     continue
-                change = leg(P, g, before, t) + leg(P, g, t, after) - here
+                into = leg(P, g, before, t)
+                change = into + leg(P, g, t, after) - here
                 if units[t] == units[j] and change >= -IMPROVE:
+                    continue
+                if reached + into > budget[g, p] or change - delta[g, t] + delta[g, j] > slack[g, p + 1]:
                     continue
                 seq[g, p] = t
                 if refresh(P, S, g):
                     owner[j], owner[t] = -1, g
-                    return True
-                seq[g, p] = j
-                refresh(P, S, g)
-    return False
+                    improved = True
+                    j = t
+                    here = leg(P, g, before, j) + leg(P, g, j, after)
+                else:
+                    seq[g, p] = j
+                    refresh(P, S, g)
+    return improved
 
 
 @njit(cache=True)
 def local_search(P, S):
-    """Shorten routes (2-opt, or-opt, relocate, swap, exchange with a free waypoint) until none of them helps; the
-    score never falls."""
+    """Shorten routes (2-opt, or-opt, relocate, swap, 2-opt*, exchange with a free waypoint) until none of them
+    helps; the score never falls."""
     for _ in range(50):
         changed = False
         for g in range(len(S[1])):
@@ -462,6 +524,7 @@ def local_search(P, S):
             changed |= or_opt(P, S, g)
         changed |= relocate(P, S)
         changed |= swap_between(P, S)
+        changed |= cross_tails(P, S)
         changed |= exchange_free(P, S)
         if not changed:
             return

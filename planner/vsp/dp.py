@@ -12,11 +12,39 @@ score in exact units, so a higher score always wins). Reported costs are recompu
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
-from planner.vsp.problem import VisitPlan, VspProblem, infeasible_plan, plan_from_sequences
+from planner.vsp.problem import ProblemTooLarge, VisitPlan, VspProblem, infeasible_plan, plan_from_sequences
+
+#: ``dp`` refuses instances whose estimate exceeds these (bytes of memory, seconds on one core of our machine).
+MEMORY_LIMIT = 4 * 2**30
+TIME_LIMIT = 600.0
+#: seconds per (mask, last, next) step of the tables and per (mask, submask) step of the combination, measured
+#: with bench/vsp.py-style missions on this machine (2 gliders x 16 waypoints 0.7 s, 3 x 16 5.6 s, 4 x 14 1.1 s)
+TABLE_STEP_S = 2e-8
+COMBINE_STEP_S = 1.1e-7
+
+
+def estimate(problem: VspProblem) -> tuple[float, float]:
+    """(bytes, seconds) ``solve`` needs: the tables grow as n_v 2^n n, the widest layer of the DP as C(n, n/2) n^2,
+    and the combination of three or more gliders as 3^n per middle glider."""
+    n, n_v = problem.n_wp, problem.n_v
+    table = 2.0**n * n * 8
+    memory = 3 * table + n_v * table + math.comb(n, n // 2) * n * n * 8 + 6 * 2.0**n * 8
+    seconds = TABLE_STEP_S * n_v * 2.0**n * n * n + COMBINE_STEP_S * max(n_v - 2, 0) * 3.0**n
+    return memory, seconds
+
+
+def check_size(problem: VspProblem, memory_limit: float = MEMORY_LIMIT, time_limit: float = TIME_LIMIT) -> None:
+    """Raise ProblemTooLarge, with a one-line reason, when the estimate is past either limit."""
+    memory, seconds = estimate(problem)
+    if memory > memory_limit or seconds > time_limit:
+        raise ProblemTooLarge(f"dp: {problem.n_v} gliders and {problem.n_wp} waypoints need about "
+                              f"{memory / 2**30:.3g} GiB and {seconds:.3g} s (limits {memory_limit / 2**30:.3g} GiB, "
+                              f"{time_limit:.3g} s); use --solver lns (or auto) for large missions")
 
 
 def _mask_sums(masks: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -130,6 +158,7 @@ def _combine(scores: list[np.ndarray], n: int) -> list[int] | None:
 
 
 def solve(problem: VspProblem) -> VisitPlan:
+    check_size(problem)
     started = time.perf_counter()
     n = problem.n_wp
     tables = [GliderTable(problem, g) for g in range(problem.n_v)]

@@ -12,7 +12,8 @@ searches that lead the Team Orienteering Problem literature, and PyVRP's route o
   relocate and swap between gliders, costs always read in the direction flown) and inserts again;
 * acceptance by simulated annealing on the score, restarting from the best after a stretch without progress.
 
-The moves live in :mod:`planner.vsp._lns_kernel`, compiled by numba (cached on disk after the first run).
+``stats["score_bound"]`` is an upper bound on the score of any plan (:mod:`planner.vsp.bound`), so the gap to
+it bounds how far from optimal the answer can be. The moves live in :mod:`planner.vsp._lns_kernel`, compiled by numba (cached on disk after the first run).
 
 Stopping, and reproducibility: the search stops after ``iterations`` steps, or after ``patience`` steps without a
 better plan, or at ``time_limit`` seconds of wall time, whichever comes first. The first two are deterministic: a
@@ -27,6 +28,7 @@ import time
 
 import numpy as np
 
+from planner.vsp.bound import score_upper_bound
 from planner.vsp.problem import VisitPlan, VspProblem, infeasible_plan, plan_from_sequences
 
 DEFAULT_TIME_LIMIT = 5.0
@@ -122,7 +124,8 @@ def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int
         run.since_best, found = kernel.iterate(P, current, best, trial, steps, TEMPERATURE, RESET_AFTER,
                                                run.since_best)
         run.done(steps, found)
-    return plan_from_sequences("lns", problem, _sequences(best), run.stats(seed))
+    stats = run.stats(seed) | {"score_bound": score_upper_bound(problem)}
+    return plan_from_sequences("lns", problem, _sequences(best), stats)
 
 
 def _sequences(solution: tuple) -> list[tuple[int, ...]]:
