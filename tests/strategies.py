@@ -22,3 +22,21 @@ def scenarios(draw, max_gliders: int = 3, max_waypoints: int = 8) -> Scenario:
     ips = tuple(InterestPoint(f"ip{i}", draw(point), draw(score)) for i in range(n_ip))
     thermals = tuple(Thermal(f"t{i}", draw(point), draw(st.floats(0.0, 3000.0))) for i in range(n_wp - n_ip))
     return Scenario("random", gliders, ips, thermals)
+
+
+def random_mission(seed: int, n_gliders: int, n_ip: int, n_thermals: int) -> Scenario:
+    """Seeded mission across a 4 km field, ranges 1.2-1.8 times the direct distance (so thermals matter), scores
+    1-5."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    gliders = []
+    for i in range(n_gliders):
+        start, goal = (0.0, float(rng.uniform(0.0, 4000.0))), (4000.0, float(rng.uniform(0.0, 4000.0)))
+        direct = float(np.hypot(goal[0] - start[0], goal[1] - start[1]))
+        gliders.append(Glider(f"g{i}", start, 90.0, goal, direct * float(rng.uniform(1.2, 1.8))))
+    ips = tuple(InterestPoint(f"ip{i}", tuple(rng.uniform(0.0, 4000.0, 2)), float(rng.integers(1, 6)))
+                for i in range(n_ip))
+    thermals = tuple(Thermal(f"t{i}", tuple(rng.uniform(0.0, 4000.0, 2)), float(rng.uniform(1000.0, 3000.0)))
+                     for i in range(n_thermals))
+    return Scenario(f"mission-{seed}", tuple(gliders), ips, thermals)

@@ -478,6 +478,56 @@ def trade_tails(P, S, a, i, b, k):
 
 
 @njit(cache=True)
+def next_permutation(perm):
+    """Advance perm to the next permutation in lexicographic order; False after the last one."""
+    i = len(perm) - 2
+    while i >= 0 and perm[i] >= perm[i + 1]:
+        i -= 1
+    if i < 0:
+        return False
+    k = len(perm) - 1
+    while perm[k] <= perm[i]:
+        k -= 1
+    perm[i], perm[k] = perm[k], perm[i]
+    perm[i + 1:] = perm[i + 1:][::-1].copy()
+    return True
+
+
+@njit(cache=True)
+def permute_routes(P, S):
+    """Give the routes to the gliders in the best feasible way (all n_v! ways, for 3 to 6 gliders; two gliders
+    are covered by ``cross_tails``): gliders differ in start, goal and range, so a route may suit another."""
+    seq, length, owner = S[0], S[1], S[2]
+    n_v = len(length)
+    if n_v < 3 or n_v > 6:
+        return False
+    cost = np.empty((n_v, n_v))
+    feasible = np.empty((n_v, n_v), dtype=np.bool_)
+    for r in range(n_v):
+        for g in range(n_v):
+            cost[r, g], feasible[r, g] = evaluate(P, g, seq[r, :length[r]], length[r])
+    perm = np.arange(n_v)
+    best = perm.copy()
+    best_total = S[6].sum() - IMPROVE
+    while next_permutation(perm):
+        total, ok = 0.0, True
+        for g in range(n_v):
+            total += cost[perm[g], g]
+            ok = ok and feasible[perm[g], g]
+        if ok and total < best_total:
+            best, best_total = perm.copy(), total
+    if (best == np.arange(n_v)).all():
+        return False
+    routes, sizes = seq.copy(), length.copy()
+    for g in range(n_v):
+        length[g] = sizes[best[g]]
+        seq[g, :length[g]] = routes[best[g], :length[g]]
+        owner[seq[g, :length[g]]] = g
+        refresh(P, S, g)
+    return True
+
+
+@njit(cache=True)
 def exchange_free(P, S):
     """Put a free waypoint in a visited one's place when that scores more, or scores the same for less distance
     (a thermal for another thermal, say); first improvement."""
@@ -515,8 +565,8 @@ def exchange_free(P, S):
 
 @njit(cache=True)
 def local_search(P, S):
-    """Shorten routes (2-opt, or-opt, relocate, swap, 2-opt*, exchange with a free waypoint) until none of them
-    helps; the score never falls."""
+    """Shorten routes (2-opt, or-opt, relocate, swap, 2-opt*, route permutation, exchange with a free
+    waypoint) until none of them helps; the score never falls."""
     for _ in range(50):
         changed = False
         for g in range(len(S[1])):
@@ -525,6 +575,7 @@ def local_search(P, S):
         changed |= relocate(P, S)
         changed |= swap_between(P, S)
         changed |= cross_tails(P, S)
+        changed |= permute_routes(P, S)
         changed |= exchange_free(P, S)
         if not changed:
             return
@@ -590,6 +641,23 @@ def destroy_route(P, S):
 
 
 @njit(cache=True)
+def trade_two_routes(P, S, count):
+    """Two random gliders trade routes when both stay feasible (a start for moves no single exchange reaches),
+    then a few random points go."""
+    seq, length, owner = S[0], S[1], S[2]
+    a, b = np.random.randint(len(length)), np.random.randint(len(length))
+    if a != b:
+        route_a, route_b = seq[a, :length[a]].copy(), seq[b, :length[b]].copy()
+        if evaluate(P, a, route_b, len(route_b))[1] and evaluate(P, b, route_a, len(route_a))[1]:
+            seq[a, :len(route_b)], length[a] = route_b, len(route_b)
+            seq[b, :len(route_a)], length[b] = route_a, len(route_a)
+            owner[route_b], owner[route_a] = a, b
+            refresh(P, S, a)
+            refresh(P, S, b)
+    destroy_random(P, S, count)
+
+
+@njit(cache=True)
 def destroy(P, S, operator, count):
     if operator == 0:
         destroy_random(P, S, count)
@@ -597,8 +665,10 @@ def destroy(P, S, operator, count):
         destroy_worst(P, S, count)
     elif operator == 2:
         destroy_related(P, S, count)
-    else:
+    elif operator == 3:
         destroy_route(P, S)
+    else:
+        trade_two_routes(P, S, count)
 
 
 # --- the search ----------------------------------------------------------------------------------------------
@@ -656,7 +726,7 @@ def iterate(P, current, best, trial, iterations, temperature, reset_after, since
         n_visited = len(visited(trial))
         count = 1 + np.random.randint(max(2, min(n_visited, 3 + n_visited // 6)))
         roll = np.random.random()
-        operator = 0 if roll < 0.35 else 1 if roll < 0.6 else 2 if roll < 0.95 else 3
+        operator = 0 if roll < 0.3 else 1 if roll < 0.55 else 2 if roll < 0.85 else 3 if roll < 0.9 else 4
         destroy(P, trial, operator, count)
         if np.random.random() < 0.3:
             add_random_thermals(P, trial, 1 + np.random.randint(2))
