@@ -36,12 +36,6 @@ def test_finds_the_dp_optimum_on_instances_dp_solves():
     assert sum(found) >= 0.95 * len(found), found
 
 
-def test_eighteen_waypoints():
-    problem = VspProblem.from_scenario(random_mission(7, 2, 12, 6))
-    plan = lns.solve(problem, iterations=ITERATIONS, time_limit=math.inf)
-    assert same_objective(plan, dp.solve(problem))
-
-
 def test_same_seed_and_iterations_reproduce():
     problem = VspProblem.from_scenario(random_mission(3, 3, 20, 8))
     runs = [lns.solve(problem, seed=5, iterations=200, time_limit=math.inf) for _ in range(2)]

@@ -170,8 +170,9 @@ def fill_column(P, S, g, cand, pos, add):
 
 
 @njit(cache=True)
-def insert_points(P, S, noise, cand):
-    """Greedy insertion of free interest points by score per added cost (perturbed by ``noise``)."""
+def insert_points(P, S, noise, cand, greed):
+    """Greedy insertion of free interest points by score / (added cost)^greed, perturbed by ``noise``: greed 1 is
+    score per distance, 0 the highest score first (which finds one valuable point in place of two cheap ones)."""
     units, owner = P[6], S[2]
     n, n_v = len(units), len(S[1])
     pos = np.full((n, n_v), -1, dtype=np.int64)
@@ -187,7 +188,7 @@ def insert_points(P, S, noise, cand):
             g = np.argmin(add[j])
             if pos[j, g] < 0:
                 continue
-            value = units[j] / max(add[j, g], 1e-9) * (1.0 + noise * (2.0 * np.random.random() - 1.0))
+            value = units[j] / max(add[j, g], 1e-9) ** greed * (1.0 + noise * (2.0 * np.random.random() - 1.0))
             if value > best_value:
                 best_j, best_g, best_value = j, g, value
         if best_j < 0:
@@ -217,13 +218,13 @@ def best_thermal(P, S, used):
 
 
 @njit(cache=True)
-def repair(P, S, noise, thermal_tries):
+def repair(P, S, noise, thermal_tries, greed):
     """Insert interest points greedily; when none fits, add thermals (up to ``thermal_tries`` in a chain, since
     one may not be enough) and keep them only if they let a point in."""
     n = len(P[6])
     cand = np.ones(n, dtype=np.bool_)
     used = np.zeros(n, dtype=np.bool_)
-    inserted = insert_points(P, S, noise, cand)
+    inserted = insert_points(P, S, noise, cand, greed)
     pending = np.full(thermal_tries, -1, dtype=np.int64)
     n_pending = 0
     for _ in range(thermal_tries):
@@ -236,7 +237,7 @@ def repair(P, S, noise, thermal_tries):
             continue
         pending[n_pending] = t
         n_pending += 1
-        gained = insert_points(P, S, noise, cand)
+        gained = insert_points(P, S, noise, cand, greed)
         if gained > 0:
             n_pending = 0
         inserted += gained
@@ -701,9 +702,9 @@ def copy_into(dst, src):
 @njit(cache=True)
 def improve(P, S):
     """Repair, shorten, repair again: the common tail of every iteration and of the start."""
-    repair(P, S, 0.0, 3)
+    repair(P, S, 0.0, 3, 1.0)
     local_search(P, S)
-    repair(P, S, 0.0, 3)
+    repair(P, S, 0.0, 3, 1.0)
     drop_useless_thermals(P, S)
 
 
@@ -730,7 +731,9 @@ def iterate(P, current, best, trial, iterations, temperature, reset_after, since
         destroy(P, trial, operator, count)
         if np.random.random() < 0.3:
             add_random_thermals(P, trial, 1 + np.random.randint(2))
-        repair(P, trial, 0.3 * np.random.random(), 3)
+        draw = np.random.random()
+        greed = 1.0 if draw < 0.7 else 0.5 if draw < 0.85 else 0.0
+        repair(P, trial, 0.3 * np.random.random(), 3, greed)
         improve(P, trial)
         score, cost = totals(P, trial)
         accept = not better(cur_score, cur_cost, score, cost)

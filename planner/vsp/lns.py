@@ -16,7 +16,8 @@ searches that lead the Team Orienteering Problem literature, and PyVRP's route o
 it bounds how far from optimal the answer can be. The moves live in :mod:`planner.vsp._lns_kernel`, compiled by numba (cached on disk after the first run).
 
 Stopping, and reproducibility: the search stops after ``iterations`` steps, or after ``patience`` steps without a
-better plan, or at ``time_limit`` seconds of wall time, whichever comes first. The first two are deterministic: a
+better plan, or at ``time_limit`` seconds of wall time (counted from the first plan, after numba has compiled
+or loaded the kernel: ``stats["start_s"]``), whichever comes first. The first two are deterministic: a
 run that stops by them is a pure function of the problem and ``seed``. ``stats["stopped_by"]`` says which rule
 ended the run; give ``iterations`` (or a ``patience`` that is reached in time) for results that reproduce.
 """
@@ -118,13 +119,15 @@ def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int
     kernel.seed(seed)
     kernel.improve(P, current)
     best, trial = [tuple(a.copy() for a in current) for _ in range(2)]
-    run = _Run(started, iterations, patience or default_patience(problem), time_limit)
+    kernel.iterate(P, current, best, trial, 0, TEMPERATURE, RESET_AFTER, 0)     # compiled (or loaded) here
+    run = _Run(time.perf_counter(), iterations, patience or default_patience(problem), time_limit)
     while not run.stop():
         steps = run.next_chunk()
         run.since_best, found = kernel.iterate(P, current, best, trial, steps, TEMPERATURE, RESET_AFTER,
                                                run.since_best)
         run.done(steps, found)
-    stats = run.stats(seed) | {"score_bound": score_upper_bound(problem)}
+    stats = run.stats(seed) | {"time_s": time.perf_counter() - started, "start_s": run.started - started,
+                               "score_bound": score_upper_bound(problem)}
     return plan_from_sequences("lns", problem, _sequences(best), stats)
 
 

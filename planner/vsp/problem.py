@@ -6,9 +6,10 @@ at most the glider's range epsilon plus the Delta of the thermals it visited str
 waypoint serves at most one glider. Objective: the greatest total score of the interest points visited (every
 point scores 1 unless the scenario says otherwise), then the least total distance.
 
-Scores are compared exactly, as integers: ``score_units`` expresses each score in steps of 10^-6 of the largest
-score, divided by their greatest common divisor (so equal scores are 1 unit each and the thesis objective, the
-count of points visited, is unchanged). Two scores closer than a millionth of the largest are the same score.
+Scores are compared exactly, as integers: ``score_units`` expresses each score in steps of 10^-6 of the smallest
+score (or of 10^-12 of the largest, when they span more than that), divided by their greatest common divisor: equal
+scores are 1 unit each, so the thesis objective (the count of points visited) is unchanged, and scores 1 and 3 are
+1 and 3 units. Scores closer than that step are the same score.
 """
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ import numpy as np
 from planner.scenario import Scenario
 
 SCORE_STEPS = 10**6
+MAX_STEPS = 10**12      # largest score in units, so that sums over thousands of points stay far inside int64
 
 
 class ProblemTooLarge(ValueError):
@@ -30,10 +32,11 @@ class ProblemTooLarge(ValueError):
 
 def score_units(score: np.ndarray) -> np.ndarray:
     """Scores as exact integers (see the module docstring); thermals (score 0) stay 0."""
-    top = float(score.max(initial=0.0))
-    if top <= 0.0:
+    positive = score[score > 0]
+    if len(positive) == 0:
         return np.zeros(len(score), dtype=np.int64)
-    steps = np.rint(score / top * SCORE_STEPS).astype(np.int64)
+    step = max(float(positive.min()) / SCORE_STEPS, float(positive.max()) / MAX_STEPS)
+    steps = np.rint(score / step).astype(np.int64)
     steps[(score > 0) & (steps == 0)] = 1
     return steps // max(reduce(math.gcd, steps.tolist(), 0), 1)
 
@@ -59,7 +62,7 @@ class VspProblem:
 
     @property
     def n_wp(self) -> int:
-        return len(self.delta)
+        return self.dist.shape[0]
 
     @property
     def n_v(self) -> int:
