@@ -1,0 +1,184 @@
+"""The Team Orienteering Problem benchmark (Chao, Golden and Wasil 1996): our anytime solver against the published
+best-known scores, and on a sample against OR-Tools routing and PyVRP with the same time limit.
+
+    python bench/top.py [--time-limit 10] [--every 1] [--compare 12] [--out results.json]
+
+Each instance becomes a scenario by ``planner.top`` (no thermals) and is solved by ``lns`` for ``--time-limit``
+seconds of search (no patience stop, so the whole limit is used; numba's start-up is not counted); one process,
+one core. ``--every K`` takes every K-th instance of each set (a stratified sample; 1 = all 387). Per set: the
+instances at the best-known score, the mean ratio to it (an instance whose best-known score is 0 counts 1) and
+the mean time to our best. ``--compare N`` also runs, on N instances spread over the sets, OR-Tools (optional
+points as disjunctions with the score as penalty, a distance dimension with per-vehicle capacity = tmax, guided
+local search) and PyVRP (prize-collecting: optional clients with prizes, per-vehicle max_distance), each with
+the same limit; both need integer distances, so legs are rounded to 10^-3 TOP units and every route they return
+is re-checked with exact distances (a route over tmax scores 0). Needs ``pip install -e '.[bench]'``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+from planner.scenario import parse_scenario  # noqa: E402
+from planner.top import TopInstance, read_best_known, read_top, scenario_document  # noqa: E402
+from planner.vsp import lns  # noqa: E402
+from planner.vsp.problem import VspProblem  # noqa: E402
+
+DATA = ROOT.parent / "shared" / "data" / "top"
+UNIT = 1000          # integer distance units per TOP unit, for OR-Tools and PyVRP
+
+
+def instances(every: int) -> list[Path]:
+    chosen = []
+    for folder in sorted(DATA.glob("Set_*")):
+        files = sorted(folder.glob("p*.txt"), key=lambda f: [int(p) if p.isdigit() else p for p in f.stem.split(".")])
+        chosen += files[::every]
+    return chosen
+
+
+def ours(instance: TopInstance, time_limit: float, seed: int) -> dict:
+    problem = VspProblem.from_scenario(parse_scenario(scenario_document(instance)))
+    plan = lns.solve(problem, time_limit=time_limit, seed=seed, patience=10**12)
+    stats = plan.stats         # a plan without search (no point, or no feasible route at all) has no search stats
+    return {"score": plan.total_score, "time_to_best_s": stats.get("time_to_best_s", 0.0),
+            "iterations": stats.get("iterations", 0), "bound": stats.get("score_bound", 0.0)}
+
+
+def geometry(instance: TopInstance) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """Exact distances, scores, and the client points (interior, score > 0) of an instance."""
+    xy = np.array([(x, y) for x, y, _ in instance.points])
+    scores = np.array([s for _, _, s in instance.points])
+    clients = [i for i in range(1, len(xy) - 1) if scores[i] > 0]
+    return np.linalg.norm(xy[:, None] - xy[None, :], axis=-1), scores, clients
+
+
+def exact_score(instance: TopInstance, routes: list[list[int]]) -> float:
+    """Score of routes (point indices between start and end) that keep to tmax with exact distances."""
+    dist, scores, _ = geometry(instance)
+    total = 0.0
+    for route in routes:
+        path = [0, *route, len(dist) - 1]
+        if sum(dist[a, b] for a, b in zip(path, path[1:])) <= instance.tmax + 1e-9:
+            total += float(scores[route].sum())
+    return total
+
+
+def score_weight(instance: TopInstance) -> int:
+    """Integer weight of one score point: more than all the distance the vehicles may fly, so the score decides
+    (TOP scores are integers)."""
+    return instance.n_vehicles * int(math.ceil(instance.tmax * UNIT)) + 1
+
+
+def pyvrp_score(instance: TopInstance, time_limit: float, seed: int) -> float:
+    from pyvrp import Model
+    from pyvrp.stop import MaxRuntime
+
+    dist, scores, clients = geometry(instance)
+    model = Model()
+    locations = [model.add_location(x, y) for x, y, _ in instance.points]
+    start, end = model.add_depot(locations[0]), model.add_depot(locations[-1])
+    model.add_vehicle_type(num_available=instance.n_vehicles, start_depot=start, end_depot=end,
+                           max_distance=int(math.floor(instance.tmax * UNIT)))
+    for i in clients:
+        model.add_client(locations[i], prize=int(scores[i]) * score_weight(instance), required=False)
+    for a in range(len(locations)):
+        for b in range(len(locations)):
+            model.add_edge(locations[a], locations[b], distance=int(round(dist[a, b] * UNIT)))
+    result = model.solve(stop=MaxRuntime(time_limit), seed=seed, display=False)
+    # a client activity's idx is the client's number, in the order added
+    routes = [[clients[a.idx] for a in route if a.is_client()] for route in result.best.routes()]
+    return exact_score(instance, routes)
+
+
+def ortools_score(instance: TopInstance, time_limit: float) -> float:
+    from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+    dist, scores, clients = geometry(instance)
+    nodes = [0, *clients, len(dist) - 1]
+    legs = np.rint(dist[np.ix_(nodes, nodes)] * UNIT).astype(int).tolist()
+    m = instance.n_vehicles
+    manager = pywrapcp.RoutingIndexManager(len(nodes), m, [0] * m, [len(nodes) - 1] * m)
+    routing = pywrapcp.RoutingModel(manager)
+    transit = routing.RegisterTransitCallback(lambda i, j: legs[manager.IndexToNode(i)][manager.IndexToNode(j)])
+    routing.SetArcCostEvaluatorOfAllVehicles(transit)
+    routing.AddDimension(transit, 0, int(math.floor(instance.tmax * UNIT)), True, "distance")
+    for k in range(1, len(nodes) - 1):
+        routing.AddDisjunction([manager.NodeToIndex(k)], int(scores[nodes[k]]) * score_weight(instance))
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
+    params.time_limit.FromMilliseconds(int(time_limit * 1000))
+    solution = routing.SolveWithParameters(params)
+    if solution is None:
+        return 0.0
+    routes = []
+    for v in range(m):
+        index, route = solution.Value(routing.NextVar(routing.Start(v))), []
+        while not routing.IsEnd(index):
+            route.append(nodes[manager.IndexToNode(index)])
+            index = solution.Value(routing.NextVar(index))
+        routes.append(route)
+    return exact_score(instance, routes)
+
+
+def ratio(score: float, best: float) -> float:
+    return 1.0 if best == 0 else score / best
+
+
+def set_table(rows: list[dict]) -> list[str]:
+    lines = ["| set | instances | at best-known | mean ratio | min ratio | mean time to best (s) |",
+             "|---|---|---|---|---|---|"]
+    groups: dict[str, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(row["name"].split(".")[0], []).append(row)
+    for name in [*sorted(groups), "all"]:
+        group = rows if name == "all" else groups[name]
+        at = sum(r["score"] >= r["best_known"] - 1e-9 for r in group)
+        ratios = [ratio(r["score"], r["best_known"]) for r in group]
+        lines.append(f"| {name} | {len(group)} | {at} ({100 * at / len(group):.1f} %) | {statistics.mean(ratios):.4f} "
+                     f"| {min(ratios):.4f} | {statistics.mean(r['time_to_best_s'] for r in group):.2f} |")
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--time-limit", type=float, default=10.0)
+    parser.add_argument("--every", type=int, default=1, help="every K-th instance of each set (1 = all)")
+    parser.add_argument("--compare", type=int, default=12, help="instances also run with OR-Tools and PyVRP")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", help="write every row as JSON here")
+    args = parser.parse_args()
+    best_known = read_best_known(DATA / "chao-best-known.txt")
+    files = instances(args.every)
+    compare = set(files[:: max(1, len(files) // args.compare)][: args.compare]) if args.compare else set()
+    rows = []
+    for k, path in enumerate(files):
+        instance = read_top(path)
+        row = {"name": path.stem, "best_known": best_known[path.stem], **ours(instance, args.time_limit, args.seed)}
+        if path in compare:
+            row["pyvrp"] = pyvrp_score(instance, args.time_limit, args.seed)
+            row["ortools"] = ortools_score(instance, args.time_limit)
+        rows.append(row)
+        print(f"[{k + 1}/{len(files)}] {row}", flush=True)
+        if args.out:
+            Path(args.out).write_text(json.dumps(rows, indent=1))
+    print(f"\nTOP, lns with {args.time_limit:g} s per instance, seed {args.seed}, {len(files)} instances\n")
+    print("\n".join(set_table(rows)))
+    sample = [r for r in rows if "pyvrp" in r]
+    if sample:
+        print(f"\nSample, {args.time_limit:g} s each\n\n| instance | best-known | lns | PyVRP | OR-Tools |\n|---|---|---|---|---|")
+        for r in sample:
+            print(f"| {r['name']} | {r['best_known']:g} | {r['score']:g} | {r['pyvrp']:g} | {r['ortools']:g} |")
+        print(f"\nlns >= PyVRP on {sum(r['score'] >= r['pyvrp'] for r in sample)}/{len(sample)}, "
+              f">= OR-Tools on {sum(r['score'] >= r['ortools'] for r in sample)}/{len(sample)}")
+
+
+if __name__ == "__main__":
+    main()
