@@ -297,66 +297,54 @@ def apply_order(P, S, g, order, m):
 
 @njit(cache=True)
 def two_opt(P, S, g):
-    """Reverse a segment when that shortens the route (costs read in the flown direction); first improvement."""
+    """One pass of segment reversals that shorten the route (costs read in the flown direction); True if any."""
     seq, length = S[0], S[1]
     dist = P[0]
     improved = False
-    again = True
-    while again:
-        again = False
-        m = length[g]
-        for i in range(m - 1):
-            before = seq[g, i - 1] if i > 0 else -1
-            forward, backward = 0.0, 0.0
-            for k in range(i + 1, m):
-                a, b = seq[g, k - 1], seq[g, k]
-                forward += dist[a, b]
-                backward += dist[b, a]
-                after = seq[g, k + 1] if k + 1 < m else -1
-                old = leg(P, g, before, seq[g, i]) + forward + leg(P, g, b, after)
-                new = leg(P, g, before, b) + backward + leg(P, g, seq[g, i], after)
-                if new < old - IMPROVE:
-                    order = seq[g, :m].copy()
-                    order[i:k + 1] = order[i:k + 1][::-1].copy()
-                    if apply_order(P, S, g, order, m):
-                        improved = again = True
-                        break
-            if again:
-                break
+    m = length[g]
+    for i in range(m - 1):
+        before = seq[g, i - 1] if i > 0 else -1
+        forward, backward = 0.0, 0.0
+        for k in range(i + 1, m):
+            a, b = seq[g, k - 1], seq[g, k]
+            forward += dist[a, b]
+            backward += dist[b, a]
+            after = seq[g, k + 1] if k + 1 < m else -1
+            old = leg(P, g, before, seq[g, i]) + forward + leg(P, g, b, after)
+            new = leg(P, g, before, b) + backward + leg(P, g, seq[g, i], after)
+            if new < old - IMPROVE:
+                order = seq[g, :m].copy()
+                order[i:k + 1] = order[i:k + 1][::-1].copy()
+                if apply_order(P, S, g, order, m):
+                    improved = True
+                    break
     return improved
 
 
 @njit(cache=True)
 def or_opt(P, S, g):
-    """Move a segment of 1-3 points elsewhere in its route when that shortens it; first improvement."""
+    """One pass of moves of a segment of 1-3 points elsewhere in its route that shorten it; True if any."""
     seq, length = S[0], S[1]
     improved = False
-    again = True
-    while again:
-        again = False
-        m = length[g]
-        for size in range(1, 4):
-            for i in range(m - size + 1):
-                first, last = seq[g, i], seq[g, i + size - 1]
-                before = seq[g, i - 1] if i > 0 else -1
-                after = seq[g, i + size] if i + size < m else -1
-                saved = leg(P, g, before, first) + leg(P, g, last, after) - leg(P, g, before, after)
-                for q in range(m - size + 1):          # gap q of the route without the segment
-                    if q == i:
-                        continue
-                    u = -1 if q == 0 else seq[g, q - 1] if q - 1 < i else seq[g, q - 1 + size]
-                    v = -1 if q == m - size else seq[g, q] if q < i else seq[g, q + size]
-                    added = leg(P, g, u, first) + leg(P, g, last, v) - leg(P, g, u, v)
-                    if added < saved - IMPROVE:
-                        rest = np.concatenate((seq[g, :i], seq[g, i + size:m]))
-                        order = np.concatenate((rest[:q], seq[g, i:i + size], rest[q:]))
-                        if apply_order(P, S, g, order, m):
-                            improved = again = True
-                            break
-                if again:
-                    break
-            if again:
-                break
+    m = length[g]
+    for size in range(1, 4):
+        for i in range(m - size + 1):
+            first, last = seq[g, i], seq[g, i + size - 1]
+            before = seq[g, i - 1] if i > 0 else -1
+            after = seq[g, i + size] if i + size < m else -1
+            saved = leg(P, g, before, first) + leg(P, g, last, after) - leg(P, g, before, after)
+            for q in range(m - size + 1):          # gap q of the route without the segment
+                if q == i:
+                    continue
+                u = -1 if q == 0 else seq[g, q - 1] if q - 1 < i else seq[g, q - 1 + size]
+                v = -1 if q == m - size else seq[g, q] if q < i else seq[g, q + size]
+                added = leg(P, g, u, first) + leg(P, g, last, v) - leg(P, g, u, v)
+                if added < saved - IMPROVE:
+                    rest = np.concatenate((seq[g, :i], seq[g, i + size:m]))
+                    order = np.concatenate((rest[:q], seq[g, i:i + size], rest[q:]))
+                    if apply_order(P, S, g, order, m):
+                        improved = True
+                        break
     return improved
 
 
@@ -566,20 +554,21 @@ def exchange_free(P, S):
 
 @njit(cache=True)
 def local_search(P, S):
-    """Shorten routes (2-opt, or-opt, relocate, swap, 2-opt*, route permutation, exchange with a free
-    waypoint) until none of them helps; the score never falls."""
-    for _ in range(50):
-        changed = False
-        for g in range(len(S[1])):
-            changed |= two_opt(P, S, g)
-            changed |= or_opt(P, S, g)
-        changed |= relocate(P, S)
-        changed |= swap_between(P, S)
-        changed |= cross_tails(P, S)
-        changed |= permute_routes(P, S)
-        changed |= exchange_free(P, S)
-        if not changed:
+    """Shorten routes until no move helps; the score never falls. Each route is first made 2-opt and or-opt
+    optimal; then the first inter-route move that helps (relocate, swap, 2-opt*, route permutation, exchange with
+    a free waypoint) is made, and only the routes it changed are optimised again."""
+    n_v = len(S[1])
+    dirty = np.ones(n_v, dtype=np.bool_)
+    for _ in range(200):
+        for g in range(n_v):
+            if dirty[g]:
+                while two_opt(P, S, g) | or_opt(P, S, g):
+                    pass
+        cost, length = S[6].copy(), S[1].copy()
+        if not (relocate(P, S) or swap_between(P, S) or cross_tails(P, S) or permute_routes(P, S)
+                or exchange_free(P, S)):
             return
+        dirty = (S[6] != cost) | (S[1] != length)
 
 
 # --- destroy -------------------------------------------------------------------------------------------------
@@ -701,8 +690,7 @@ def copy_into(dst, src):
 
 @njit(cache=True)
 def improve(P, S):
-    """Repair, shorten, repair again: the common tail of every iteration and of the start."""
-    repair(P, S, 0.0, 3, 1.0)
+    """Shorten, then insert what now fits: the common tail of every iteration (after its repair) and of the start."""
     local_search(P, S)
     repair(P, S, 0.0, 3, 1.0)
     drop_useless_thermals(P, S)

@@ -117,6 +117,7 @@ def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int
         for p, t in enumerate(chain):
             kernel.insert(P, current, g, p, t)
     kernel.seed(seed)
+    kernel.repair(P, current, 0.0, 3, 1.0)
     kernel.improve(P, current)
     best, trial = [tuple(a.copy() for a in current) for _ in range(2)]
     kernel.iterate(P, current, best, trial, 0, TEMPERATURE, RESET_AFTER, 0)     # compiled (or loaded) here
