@@ -16,6 +16,7 @@ is re-checked with exact distances (a route over tmax scores 0). Needs ``pip ins
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import statistics
@@ -26,10 +27,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-from planner.scenario import parse_scenario  # noqa: E402
-from planner.top import TopInstance, read_best_known, read_top, scenario_document  # noqa: E402
-from planner.vsp import lns  # noqa: E402
-from planner.vsp.problem import VspProblem  # noqa: E402
+from planner.scenario import parse_scenario
+from planner.top import TopInstance, read_best_known, read_top, scenario_document
+from planner.vsp import lns
+from planner.vsp.problem import VspProblem
 
 DATA = ROOT.parent / "shared" / "data" / "top"
 UNIT = 1000          # integer distance units per TOP unit, for OR-Tools and PyVRP
@@ -65,7 +66,7 @@ def exact_score(instance: TopInstance, routes: list[list[int]]) -> float:
     total = 0.0
     for route in routes:
         path = [0, *route, len(dist) - 1]
-        if sum(dist[a, b] for a, b in zip(path, path[1:])) <= instance.tmax + 1e-9:
+        if sum(dist[a, b] for a, b in itertools.pairwise(path)) <= instance.tmax + 1e-9:
             total += float(scores[route].sum())
     return total
 
@@ -73,7 +74,7 @@ def exact_score(instance: TopInstance, routes: list[list[int]]) -> float:
 def score_weight(instance: TopInstance) -> int:
     """Integer weight of one score point: more than all the distance the vehicles may fly, so the score decides
     (TOP scores are integers)."""
-    return instance.n_vehicles * int(math.ceil(instance.tmax * UNIT)) + 1
+    return instance.n_vehicles * math.ceil(instance.tmax * UNIT) + 1
 
 
 def pyvrp_score(instance: TopInstance, time_limit: float, seed: int) -> float:
@@ -85,12 +86,12 @@ def pyvrp_score(instance: TopInstance, time_limit: float, seed: int) -> float:
     locations = [model.add_location(x, y) for x, y, _ in instance.points]
     start, end = model.add_depot(locations[0]), model.add_depot(locations[-1])
     model.add_vehicle_type(num_available=instance.n_vehicles, start_depot=start, end_depot=end,
-                           max_distance=int(math.floor(instance.tmax * UNIT)))
+                           max_distance=math.floor(instance.tmax * UNIT))
     for i in clients:
         model.add_client(locations[i], prize=int(scores[i]) * score_weight(instance), required=False)
     for a in range(len(locations)):
         for b in range(len(locations)):
-            model.add_edge(locations[a], locations[b], distance=int(round(dist[a, b] * UNIT)))
+            model.add_edge(locations[a], locations[b], distance=int(np.rint(dist[a, b] * UNIT)))
     result = model.solve(stop=MaxRuntime(time_limit), seed=seed, display=False)
     # a client activity's idx is the client's number, in the order added
     routes = [[clients[a.idx] for a in route if a.is_client()] for route in result.best.routes()]
@@ -108,7 +109,7 @@ def ortools_score(instance: TopInstance, time_limit: float) -> float:
     routing = pywrapcp.RoutingModel(manager)
     transit = routing.RegisterTransitCallback(lambda i, j: legs[manager.IndexToNode(i)][manager.IndexToNode(j)])
     routing.SetArcCostEvaluatorOfAllVehicles(transit)
-    routing.AddDimension(transit, 0, int(math.floor(instance.tmax * UNIT)), True, "distance")
+    routing.AddDimension(transit, 0, math.floor(instance.tmax * UNIT), True, "distance")
     for k in range(1, len(nodes) - 1):
         routing.AddDisjunction([manager.NodeToIndex(k)], int(scores[nodes[k]]) * score_weight(instance))
     params = pywrapcp.DefaultRoutingSearchParameters()

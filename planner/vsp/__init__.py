@@ -19,7 +19,7 @@ AUTO_MEMORY = 2**30
 AUTO_SECONDS = 5.0          # the default time limit of lns: past it, dp is the slower answer
 
 #: Options of the anytime solver (time_limit, seed, iterations, patience), set by :func:`lns_options`.
-_LNS_OPTIONS: contextvars.ContextVar[dict] = contextvars.ContextVar("lns_options", default={})
+_LNS_OPTIONS: contextvars.ContextVar[dict | None] = contextvars.ContextVar("lns_options", default=None)
 
 
 @contextlib.contextmanager
@@ -34,7 +34,7 @@ def lns_options(**options):
 
 
 def solve_lns(problem: VspProblem) -> VisitPlan:
-    return lns.solve(problem, **_LNS_OPTIONS.get())
+    return lns.solve(problem, **(_LNS_OPTIONS.get() or {}))
 
 
 def choose(problem: VspProblem) -> tuple[str, str]:

@@ -30,7 +30,12 @@ import time
 import numpy as np
 
 from planner.vsp.bound import score_upper_bound
-from planner.vsp.problem import VisitPlan, VspProblem, infeasible_plan, plan_from_sequences
+from planner.vsp.problem import (
+    VisitPlan,
+    VspProblem,
+    infeasible_plan,
+    plan_from_sequences,
+)
 
 DEFAULT_TIME_LIMIT = 5.0
 CHUNK = 16                 # iterations between two looks at the clock
@@ -109,7 +114,9 @@ def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int
                                                 "note": "no thermal chain found that brings every glider home"})
     if problem.n_wp == 0:
         return plan_from_sequences("lns", problem, chains, {"time_s": time.perf_counter() - started})
-    from planner.vsp import _lns_kernel as kernel   # numba: imported (and compiled or loaded) only when used
+    from planner.vsp import (
+        _lns_kernel as kernel,  # numba: imported (and compiled or loaded) only when used
+    )
 
     P, current = arrays(problem), empty_solution(problem)
     for g, chain in enumerate(chains):
