@@ -155,12 +155,16 @@ def main() -> None:
     parser.add_argument("--compare", type=int, default=12, help="instances also run with OR-Tools and PyVRP")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", help="write every row as JSON here")
+    parser.add_argument("--resume", action="store_true", help="keep the rows already in --out, run the rest")
     args = parser.parse_args()
     best_known = read_best_known(DATA / "chao-best-known.txt")
     files = instances(args.every)
     compare = set(files[:: max(1, len(files) // args.compare)][: args.compare]) if args.compare else set()
-    rows = []
+    rows = json.loads(Path(args.out).read_text()) if args.resume and Path(args.out).exists() else []
+    done = {r["name"] for r in rows}
     for k, path in enumerate(files):
+        if path.stem in done:
+            continue
         instance = read_top(path)
         row = {"name": path.stem, "best_known": best_known[path.stem], **ours(instance, args.time_limit, args.seed)}
         if path in compare:

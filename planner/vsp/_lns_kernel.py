@@ -726,7 +726,7 @@ def iterate(P, current, best, trial, iterations, temperature, reset_after, since
         score, cost = totals(P, trial)
         accept = not better(cur_score, cur_cost, score, cost)
         if not accept:
-            mean_leg = cur_cost / (len(visited(current)) + len(current[1]))
+            mean_leg = max(cur_cost / (len(visited(current)) + len(current[1])), 1e-9)
             loss = (cur_score - score) / top + max(cost - cur_cost, 0.0) / mean_leg
             accept = np.random.random() < np.exp(-loss / temperature)
         if accept:
