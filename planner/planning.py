@@ -99,7 +99,7 @@ def visits_of(scenario: Scenario, visit_plan: VisitPlan, problem: VspProblem, un
         gliders.append(GliderVisits(glider.id, tuple(waypoints[j].id for j in seq) + ("goal",), cost,
                                     float(problem.energy[g]), gain))
     return Visits(tuple(gliders), tuple(waypoints[j].id for j in visit_plan.unvisited), visit_plan.total_cost,
-                  dict(visit_plan.stats), unit)
+                  dict(visit_plan.stats), unit, float(visit_plan.total_score), float(visit_plan.unvisited_score))
 
 
 def _with_energy_check(scenario: Scenario, route: GliderRoute) -> GliderRoute:

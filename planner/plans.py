@@ -52,6 +52,8 @@ class Visits:
     total_cost_m: float
     stats: dict = field(default_factory=dict)
     unit: str = "range"
+    total_score: float = 0.0            # score of the interest points visited (each 1 unless the scenario says)
+    unvisited_score: float = 0.0
 
     def glider(self, glider_id: str) -> GliderVisits:
         return next(g for g in self.gliders if g.id == glider_id)
@@ -127,7 +129,8 @@ def plan_to_dict(plan: Plan) -> dict:
     document = {"format_version": FORMAT_VERSION, "scenario": plan.scenario, "solver": plan.solver, "vsp": {
         "gliders": [{"id": g.id, "sequence": list(g.sequence), "cost_m": g.cost_m, "energy_m": g.energy_m,
                      "thermal_energy_m": g.thermal_energy_m, "margin_m": g.margin_m} for g in visits.gliders],
-        "unvisited": list(visits.unvisited), "total_cost_m": visits.total_cost_m, "cost_unit": visits.unit,
+        "unvisited": list(visits.unvisited), "total_score": visits.total_score,
+        "unvisited_score": visits.unvisited_score, "total_cost_m": visits.total_cost_m, "cost_unit": visits.unit,
         "stats": dict(visits.stats)}}
     if plan.routes is not None:
         routes = plan.routes
@@ -265,7 +268,8 @@ def _read_visits(r: _Reader, data: dict) -> Visits:
                                     r.get(g, "energy_m", where, float), r.get(g, "thermal_energy_m", where, float)))
     return Visits(tuple(gliders), tuple(r.get(data, "unvisited", "vsp", list)),
                   r.get(data, "total_cost_m", "vsp", float), dict(data.get("stats", {})),
-                  str(data.get("cost_unit", "range")))
+                  str(data.get("cost_unit", "range")), float(data.get("total_score", 0.0)),
+                  float(data.get("unvisited_score", 0.0)))
 
 
 def plan_from_dict(document: dict, path: str | Path = "<memory>") -> Plan:

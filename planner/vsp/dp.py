@@ -7,25 +7,52 @@ so this one number per state is exact — the energy resource needs no extra dim
 are computed as whole numpy arrays.
 
 The gliders are then combined over disjoint masks: a subset-minimum transform for the first glider, a sweep over
-each next glider's feasible masks, scored by ``distance - P_U * interest points visited`` (eq. 2.4.11's penalty,
-so fewer unvisited points always wins). Reported costs are recomputed exactly from the sequences.
+each next glider's feasible masks, scored by ``distance - P_U * score visited`` (eq. 2.4.11's penalty times the
+score in exact units, so a higher score always wins). Reported costs are recomputed exactly from the sequences.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
-from planner.vsp.problem import VisitPlan, VspProblem, infeasible_plan, plan_from_sequences
+from planner.vsp.problem import ProblemTooLarge, VisitPlan, VspProblem, infeasible_plan, plan_from_sequences
+
+#: ``dp`` refuses instances whose estimate exceeds these (bytes of memory, seconds on one core of our machine).
+MEMORY_LIMIT = 4 * 2**30
+TIME_LIMIT = 600.0
+#: seconds per (mask, last, next) step of the tables and per (mask, submask) step of the combination, measured
+#: with bench/vsp.py-style missions on this machine (2 gliders x 16 waypoints 0.7 s, 3 x 16 5.6 s, 4 x 14 1.1 s)
+TABLE_STEP_S = 2e-8
+COMBINE_STEP_S = 1.1e-7
 
 
-def _popcount(values: np.ndarray) -> np.ndarray:
-    counts = np.zeros_like(values)
-    v = values.copy()
-    while v.any():
-        counts += v & 1
-        v >>= 1
-    return counts
+def estimate(problem: VspProblem) -> tuple[float, float]:
+    """(bytes, seconds) ``solve`` needs: the tables grow as n_v 2^n n, the widest layer of the DP as C(n, n/2) n^2,
+    and the combination of three or more gliders as 3^n per middle glider."""
+    n, n_v = problem.n_wp, problem.n_v
+    table = 2.0**n * n * 8
+    memory = 3 * table + n_v * table + math.comb(n, n // 2) * n * n * 8 + 6 * 2.0**n * 8
+    seconds = TABLE_STEP_S * n_v * 2.0**n * n * n + COMBINE_STEP_S * max(n_v - 2, 0) * 3.0**n
+    return memory, seconds
+
+
+def check_size(problem: VspProblem, memory_limit: float = MEMORY_LIMIT, time_limit: float = TIME_LIMIT) -> None:
+    """Raise ProblemTooLarge, with a one-line reason, when the estimate is past either limit."""
+    memory, seconds = estimate(problem)
+    if memory > memory_limit or seconds > time_limit:
+        raise ProblemTooLarge(f"dp: {problem.n_v} gliders and {problem.n_wp} waypoints need about "
+                              f"{memory / 2**30:.3g} GiB and {seconds:.3g} s (limits {memory_limit / 2**30:.3g} GiB, "
+                              f"{time_limit:.3g} s); use --solver lns (or auto) for large missions")
+
+
+def _mask_sums(masks: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Sum of ``weights[b]`` over the bits b of each mask (integer weights stay exact)."""
+    total = np.zeros(len(masks), dtype=weights.dtype)
+    for b, w in enumerate(weights):
+        total += ((masks >> b) & 1) * w
+    return total
 
 
 class GliderTable:
@@ -38,7 +65,7 @@ class GliderTable:
         bits = (masks[:, None] >> np.arange(n)) & 1
         self.budget = problem.energy[glider] + bits @ problem.delta   # energy after visiting the mask
         self.reach = np.full((1 << n, n), np.inf)
-        self._fill(masks, _popcount(masks))
+        self._fill(masks, _mask_sums(masks, np.ones(n, dtype=np.int64)))
         home = self.reach + problem.to_goal[glider][None, :]
         home[home > self.budget[:, None]] = np.inf
         self.length = home.min(axis=1, initial=np.inf)                 # start -> mask -> goal
@@ -131,12 +158,13 @@ def _combine(scores: list[np.ndarray], n: int) -> list[int] | None:
 
 
 def solve(problem: VspProblem) -> VisitPlan:
+    check_size(problem)
     started = time.perf_counter()
     n = problem.n_wp
     tables = [GliderTable(problem, g) for g in range(problem.n_v)]
     masks = np.arange(1 << n, dtype=np.int64)
-    ip_count = _popcount(masks & ((1 << problem.n_ip) - 1))
-    scores = [t.length - problem.penalty * ip_count for t in tables]
+    units = _mask_sums(masks, problem.units)
+    scores = [t.length - problem.penalty * units for t in tables]
     chosen = _combine(scores, n)
     stats = {"time_s": time.perf_counter() - started, "states": problem.n_v * (1 << n) * n,
              "feasible_sets": int(sum(np.isfinite(t.length).sum() for t in tables))}

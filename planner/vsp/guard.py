@@ -2,9 +2,9 @@
 problem beyond the limits with one line (the CLI turns :class:`ProblemTooLarge` into exit status 2).
 
 The exact solvers grow exponentially with the number of waypoints n (interest points and thermals):
-* ``dp`` (and ``auto``) keeps a (2^n, n) float table per glider, and each layer of equal set size k builds a
-  (C(n, k), n, n) array: ~n^2 2^n / sqrt(n) floats at the middle layer. Combining gliders costs 3^n per middle
-  glider. Measured: 22 waypoints, 2 gliders: 47 s and 5.4 GB (the estimate below: 5.0 GB, 40 s).
+* ``dp`` keeps a (2^n, n) float table per glider, and each layer of equal set size k builds a (C(n, k), n, n)
+  array: ~n^2 2^n / sqrt(n) floats at the middle layer. Combining gliders costs 3^n per middle glider
+  (``planner.vsp.dp.estimate``). ``auto`` takes ``dp`` only while that is small, else the anytime ``lns``.
 * ``blgs`` / ``blgs-lpa`` search assignment vectors, at worst (v + 1)^n upper-level nodes, and memoise one
   lower-level result per (glider, set): v 2^n; ``blgs-lpa`` carries an n x n graph per glider per node.
 * ``exhaustive`` enumerates every assignment ((v + 1)^n) and every order (~e n! per glider).
@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import os
 
-from planner.vsp.problem import VspProblem
+from planner.vsp.problem import ProblemTooLarge, VspProblem
 
 DEFAULT_MEMORY_LIMIT_GB = 2.0
 DEFAULT_TIME_LIMIT_S = 3600.0
@@ -27,10 +27,6 @@ TIME_ENV = "COOPSOAR_TIME_LIMIT_S"
 SECONDS_PER_OP = 1e-8          # one numpy element operation, measured on the CI machine (2 cores, under load)
 SECONDS_PER_NODE = 2e-5        # one search node of blgs / exhaustive, in Python
 GIB = 1 << 30
-
-
-class ProblemTooLarge(ValueError):
-    """The problem would need more memory or time than allowed; the message is one line naming the size."""
 
 
 def memory_limit_bytes(scenario=None) -> int:
@@ -59,16 +55,15 @@ def _env_number(name: str, default: float) -> float:
 
 
 def estimate(problem: VspProblem, solver: str) -> tuple[float, float]:
-    """(bytes, seconds) the solver may need on this problem, at worst."""
+    """(bytes, seconds) the solver may need on this problem, at worst. ``auto`` takes ``dp`` only while dp's
+    estimate is small and ``lns`` otherwise, whose arrays grow as n^2: neither is ever refused."""
+    from planner.vsp import dp
+
     n, v = problem.n_wp, problem.n_v
-    if solver in ("dp", "auto"):
-        sets = 2.0 ** n
-        middle = math.comb(n, n // 2)
-        tables = v * 8.0 * (n + 2) * sets                      # reach, budget, length of every glider
-        transient = 8.0 * sets * (2 * n + 2) + 8.0 * middle * (n * n + 2 * n)   # bits, home; a layer's sums
-        combine = 8.0 * sets * (v + 4)
-        seconds = SECONDS_PER_OP * (v * sets * n * n + max(v - 2, 0) * 3.0 ** n)
-        return tables + transient + combine, seconds
+    if solver == "dp":
+        return dp.estimate(problem)
+    if solver in ("auto", "lns"):
+        return 8.0 * (v + 4) * (n + 2) ** 2, 0.0
     nodes = float(v + 1) ** n
     memo = v * 2.0 ** n
     if solver in ("blgs", "blgs-lpa"):

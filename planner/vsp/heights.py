@@ -71,8 +71,9 @@ class HeightCosts:
                             for goal in goals]).reshape(len(gliders), n)
         start_goal = np.array([self.loss(s, goal, h) for s, goal, h in zip(starts, goals, self.start)])
         clamp = lambda a: np.maximum(a, 0.0)  # noqa: E731
+        score = np.array([p.score for p in scenario.interest_points] + [0.0] * len(scenario.thermals))
         return close_triangles(VspProblem(len(scenario.interest_points), self.gain, clamp(dist), clamp(from_start),
-                                          clamp(to_goal), clamp(start_goal), self.budget))
+                                          clamp(to_goal), clamp(start_goal), self.budget, score))
 
     def arrival_heights(self, plan: VisitPlan) -> dict[str, float]:
         """Each visited waypoint's predicted arrival height along the plan's straight legs."""
