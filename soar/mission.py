@@ -68,10 +68,10 @@ def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, pl
     check_flyable(scenario.aircraft)
     plan = read_plan(plan_path, scenario) if plan_path else planner.plan(scenario)
     require_flyable(plan)
+    air = ThermalField.of(scenario)
     folder = Path(folder)
     prepare_folder(folder, overwrite)
     write_plan(plan, folder / "plan.json")
-    air = ThermalField.of(scenario)
     recorders: list = []
     try:
         open_recorders(folder, scenario, plan, seed, scenario_path, air, record, live, opened=recorders)
