@@ -235,6 +235,7 @@ def _os_error(exc: OSError) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    os.environ.setdefault("RUST_LOG", "off")      # Rerun's own log lines: our errors are one line, said below
     _install_signals()
     try:
         return args.run(args)

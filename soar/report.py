@@ -232,10 +232,18 @@ def build_report(folder: str | Path, scenario_path: str | Path | None = None, wi
         problems += found or [_problem("the full report", exc)]
     if problems:
         md, page = _with_notes(md, page, problems)
-    (folder / "report.md").write_text(md, encoding="utf-8")
-    (folder / "report.html").write_text(page, encoding="utf-8")
+    _write(folder / "report.md", md.encode())
+    _write(folder / "report.html", page.encode())
     paths = folder / "report.md", folder / "report.html"
     return (*paths, problems) if with_problems else paths
+
+
+def _write(path: Path, data: bytes) -> None:
+    """Write a report file; an OSError (a full disk) names it."""
+    try:
+        path.write_bytes(data)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
 
 
 def _problem(what: str, exc: Exception) -> str:
@@ -280,7 +288,7 @@ def _full_report(folder: Path, scenario_path, problems: list[str]) -> tuple[str,
     pictures = {"report_map.png": map_picture(scenario, plan, tracks, air, reached)}
     pictures |= {f"report_height_{s['id']}.png": s["height_png"] for s in sections}
     for name, data in pictures.items():
-        (folder / _safe_picture(name)).write_bytes(data)
+        _write(folder / _safe_picture(name), data)
     md, page = _markdown(scenario, summary, sections), _html(scenario, summary, sections, pictures)
     for name in pictures:
         md = md.replace(f"({name})", f"({_safe_picture(name)})")
@@ -352,7 +360,7 @@ def _partial_report(folder: Path, scenario_path, problems: list[str]) -> tuple[s
                 if data:
                     pictures[f"report_height_{safe_name(glider)}.png"] = data
     for picture, data in pictures.items():
-        (folder / picture).write_bytes(data)
+        _write(folder / picture, data)
     table = _md_table(rows, PARTIAL_COLUMNS)
     md = "\n".join([f"# Energy report: {name} (partial)", "", "Per glider, what was recovered of the flight.", "",
                      table, ""] + [f"![{p}]({p})\n" for p in pictures])

@@ -501,3 +501,23 @@ def test_scenario_error_messages_stay_one_line_for_odd_keys(tmp_path, capsys):
     one_line_error(capsys)
     with pytest.raises(ScenarioError):
         load_scenario(path)
+
+
+def test_a_full_disk_is_one_line_and_its_torn_files_are_readable(tmp_path, capsys):
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(disk)], capture_output=True)
+    if mounted.returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here")
+    try:
+        for extra in (["--rerun", "off"], []):
+            run = disk / "run"
+            code = main(["fly", str(RUNS / "checks" / "one_thermal.toml"), "-o", str(run), *extra])
+            assert code == 2
+            err = one_line_error(capsys)
+            assert str(run) in err
+            assert main(["check", str(run)]) == 1
+            assert "flight.mcap: INCOMPLETE" in capsys.readouterr().out
+            subprocess.run(["rm", "-rf", str(run)], check=True)
+    finally:
+        subprocess.run(["umount", str(disk)], capture_output=True)

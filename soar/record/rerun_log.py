@@ -11,6 +11,7 @@ mission, its id derived from scenario, seed and glider set, no wall-clock timeli
 """
 from __future__ import annotations
 
+import errno
 import os
 import uuid
 from pathlib import Path
@@ -99,7 +100,11 @@ class RerunRecorder:
         self.rows[glider].append((*record, s, self.planned.start[glider] - predicted))
         if record.t - self.flushed_at >= self.flush_every:
             self.flushed_at = record.t
-            self.flush()
+            try:
+                self.flush()
+            except RuntimeError as exc:       # Rerun's file writer failed (a full disk)
+                raise OSError(errno.EIO, f"the Rerun recording could not be written ({' '.join(str(exc).split())})",
+                              str(self.path)) from None
             self._sync()
 
     def _sync(self) -> None:
@@ -142,7 +147,11 @@ class RerunRecorder:
             return
         self._closed = True
         with signals_deferred():
-            self._finish()
+            try:
+                self._finish()
+            except RuntimeError as exc:       # Rerun's file writer failed (a full disk): an I/O error, naming the file
+                raise OSError(errno.EIO, f"the Rerun recording could not be written ({' '.join(str(exc).split())})",
+                              str(self.path)) from None
 
     def _finish(self) -> None:
         try:
