@@ -5,7 +5,9 @@ one derived scenario and returns its summary rows. One code path serves a local 
 Each run has a stable id (scenario, aircraft, sample, seed) and a folder ``DIR/<run-id>/`` holding its derived
 scenario (``soar fly`` on it reproduces the run exactly) and its recordings. ``DIR/results.parquet`` (CSV when
 pyarrow is missing) is rewritten atomically as each run finishes, so an interrupted batch keeps every finished
-row and the same command completes the rest. A failing run becomes a row with its error.
+row and the same command completes the rest. A failing run becomes a row with its error; the same command
+runs the error rows again (RETRIED_OUTCOMES), and ``soar batch`` exits 5 while any remain. Pool workers die with
+the batch (PR_SET_PDEATHSIG), and Ctrl-C or SIGTERM ends them.
 """
 from __future__ import annotations
 

@@ -245,6 +245,9 @@ def main(argv: list[str] | None = None) -> int:
     except InfeasibleScenario as exc:
         print(f"infeasible: {_one_line(exc)}", file=sys.stderr)
         return EXIT_INFEASIBLE
+    except BrokenPipeError:                        # stdout closed early (soar check DIR | head): not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except OSError as exc:                         # a full disk, -o under a file, a folder we may not write
         print(_os_error(exc), file=sys.stderr)
         return EXIT_BAD_INPUT
