@@ -74,15 +74,10 @@ def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, pl
     write_plan(plan, folder / "plan.json")
     recorders: list = []
     try:
-        try:
-            open_recorders(folder, scenario, plan, seed, scenario_path, air, record, live, opened=recorders)
-            flights = fly_plan(scenario, plan, air, recorders=tuple(recorders))
-        finally:
-            close_all(recorders)
-    except OSError as exc:              # a full disk: name the folder the recordings were going to
-        if exc.filename:
-            raise
-        raise OSError(exc.errno, f"{exc.strerror or exc} while recording", str(folder)) from None
+        open_recorders(folder, scenario, plan, seed, scenario_path, air, record, live, opened=recorders)
+        flights = fly_plan(scenario, plan, air, recorders=tuple(recorders))
+    finally:
+        close_all(recorders)
     summary = mission_summary(scenario, plan, flights, seed)
     _atomic(folder / "summary.json", lambda path: write_summary(summary, path))
     _atomic(folder / "tracks.npz", lambda path: write_tracks(flights, path))

@@ -9,6 +9,7 @@ Chunks are small (CHUNK_BYTES) so that a run killed mid-write loses little: see 
 """
 from __future__ import annotations
 
+import contextlib
 import math
 from importlib.metadata import version
 from pathlib import Path
@@ -75,8 +76,11 @@ class McapRecorder:
         return self.channels[topic]
 
     def _write(self, topic: str, schema: str, t: float, message: dict) -> None:
-        self.writer.add_message(self._channel(topic, schema), log_time=ns(t), publish_time=ns(t),
-                                data=orjson.dumps(message, option=orjson.OPT_SERIALIZE_NUMPY))   # 8x json's speed
+        try:
+            self.writer.add_message(self._channel(topic, schema), log_time=ns(t), publish_time=ns(t),
+                                    data=orjson.dumps(message, option=orjson.OPT_SERIALIZE_NUMPY))   # 8x json's speed
+        except OSError as exc:            # a full disk: name the file
+            raise OSError(exc.errno, exc.strerror or str(exc), str(self.path)) from None
 
     def _metadata(self, scenario, seed, scenario_file, plan: Plan) -> None:
         self.writer.add_metadata("run", {
@@ -150,8 +154,13 @@ class McapRecorder:
             with signals_deferred():
                 try:
                     self.writer.finish()
-                finally:
                     self._file.close()
+                except OSError as exc:        # a full disk: name the file
+                    raise OSError(exc.errno, exc.strerror or str(exc), str(self.path)) from None
+                finally:
+                    if not self._file.closed:
+                        with contextlib.suppress(OSError):
+                            self._file.close()
 
 
 def _route_points(route, planned: PlannedHeight) -> list[dict]:
