@@ -317,6 +317,7 @@ def _os_error(exc: OSError) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    os.environ.setdefault("RUST_LOG", "off")      # Rerun's own log lines: our errors are one line, said below
     _install_signals()
     try:
         return args.run(args)
@@ -326,6 +327,9 @@ def main(argv: list[str] | None = None) -> int:
     except InfeasibleScenario as exc:
         print(f"infeasible: {_one_line(exc)}", file=sys.stderr)
         return EXIT_INFEASIBLE
+    except BrokenPipeError:                        # stdout closed early (soar check DIR | head): not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except OSError as exc:                         # a full disk, -o under a file, a folder we may not write
         print(_os_error(exc), file=sys.stderr)
         return EXIT_BAD_INPUT
