@@ -91,6 +91,9 @@ LIMITS: dict[str, Limit] = {
     "planner.cruise_speed_mps": Limit(3.0, 80.0, "m/s", "without a measured polar (with one: the polar's measured "
                                       "straight-flight speed range)"),
     "planner.memory_limit_gb": Limit(0.0, 4096.0, "GiB", "the planner's size guard (planner.vsp.guard)"),
+    "planner.ceiling_m": Limit(0.0, CEILING_M, "m", "no climb above it; a thermal tops out below the ceiling anyway"),
+    "planner.min_climb_mps": Limit(0.0, 5.0, "m/s", "the least climb worth circling; strong thermals give 2-5 m/s",
+                                   low_open=False),
     "glider.altitude_m": Limit(0.0, CEILING_M, "m", "start height above ground, below the ceiling"),
     "glider.energy_m": Limit(0.0, math.nan, "m", "at most glide_ratio x ceiling of range", low_open=False),
     "glider.heading_deg": Limit(-360.0, 360.0, "deg", "a compass direction", low_open=False),
@@ -497,8 +500,10 @@ def check_limits(path: Path, doc: dict, scenario: Scenario) -> None:
                 LIMITS["scenario.origin.lat"])
     s = scenario.planner
     t = Table(path, "planner", doc.get("planner", {}), "planner")
-    for key in ("glide_ratio", "reserve_m", "bank_limit_deg"):
+    for key in ("glide_ratio", "reserve_m", "bank_limit_deg", "min_climb_mps"):
         _within(t, key, getattr(s, key), LIMITS[f"planner.{key}"])
+    if math.isfinite(s.ceiling_m):
+        _within(t, "ceiling_m", s.ceiling_m, LIMITS["planner.ceiling_m"])
     speeds = _speed_range(scenario.aircraft)
     if speeds is None:
         _within(t, "cruise_speed_mps", s.cruise_speed_mps, LIMITS["planner.cruise_speed_mps"])
