@@ -94,10 +94,10 @@ def test_plan_json_carries_the_predictions_and_reads_them_back(tmp_path):
 
 def test_a_layout_that_cannot_be_flown_in_a_headwind_visits_fewer_points_or_none():
     still = planner.plan(physical("thesis/s1.toml"), vsp_only=True)
-    windy = planner.plan(physical("thesis/s1.toml", wind=(90.0, 4.0)), vsp_only=True)     # goals lie east
+    windy = planner.plan(physical("thesis/s1.toml", wind=(0.0, 4.0)), vsp_only=True)      # across the legs
     assert len(windy.visits.unvisited) > len(still.visits.unvisited)
     with pytest.raises(planner.InfeasibleScenario, match="cannot reach the goal"):
-        planner.plan(physical("thesis/s1.toml", wind=(90.0, 6.0)), vsp_only=True)
+        planner.plan(physical("thesis/s1.toml", wind=(90.0, 6.0)), vsp_only=True)     # the goals lie upwind
 
 
 def test_an_upwind_goal_out_of_reach_is_infeasible(tmp_path, capsys):
@@ -110,14 +110,15 @@ def test_an_upwind_goal_out_of_reach_is_infeasible(tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def flights(tmp_path_factory):
-    """The demo in still air, and s1 in 4 m/s of wind from the east, under the physical model, in JSBSim."""
+    """The demo in still air, and s1 in 4 m/s of wind from the north (across its legs), under the physical
+    model, in JSBSim."""
     import tomllib
 
     import tomli_w
 
     out = {}
     folder = tmp_path_factory.mktemp("energy")
-    for name, source, wind in (("still", "demo.toml", None), ("windy", "thesis/s1.toml", (90.0, 4.0))):
+    for name, source, wind in (("still", "demo.toml", None), ("windy", "thesis/s1.toml", (0.0, 4.0))):
         doc = tomllib.loads((RUNS / source).read_text())
         doc["planner"]["energy_model"] = "physical"
         doc["planner"].pop("cruise_speed_mps")
