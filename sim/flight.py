@@ -176,7 +176,7 @@ class Pilot:
         leg_out = self.legs[self.leg]                          # the projection has already moved on to it
         exit_tangent = self.tracker.project(leg_out.curve.p0, self.leg, 0.0).tangent
         self.circling = Circling(self.params.thermal, visit, self.speed, exit_tangent,
-                                 math.hypot(self.wind_east, self.wind_north))
+                                 math.hypot(self.wind_east, self.wind_north), self.tracker.route.prediction is not None)
         self._event({"t": state.t, "type": "thermal_entered", "id": thermal_id, "height_m": state.height_m})
 
     def _leave_thermal(self, t: float, height: float, reason: str) -> None:

@@ -67,7 +67,7 @@ class Circling:
     """One thermal visit in progress: the circle to fly, the climb monitor, and the exit on course."""
 
     def __init__(self, gains: ThermalGains, visit: ThermalVisit, airspeed_mps: float, exit_tangent: complex,
-                 wind_speed_mps: float = 0.0):
+                 wind_speed_mps: float = 0.0, nearest_pass: bool = True):
         """The circle is fixed to the ground around the thermal's centre; in a wind its radius is the one the
         circling bank holds at the largest ground speed, airspeed + wind (else the glider is blown off it on
         its downwind side and out of the core); the planner predicts the climb on the same radius."""
@@ -77,6 +77,7 @@ class Circling:
         self.exit_tangent = exit_tangent
         self.monitor = ClimbMonitor(gains, visit.entry_height_m, visit.planned_gain_m, visit.entry_t)
         self.leaving: tuple[str, float] | None = None        # (why, since when) once the climb is done
+        self.nearest_pass = nearest_pass
 
     def circle(self, here: complex, centre: complex) -> tuple[complex, float, float]:
         """Tangent, curvature and cross-track of the thermalling circle around ``centre``."""
@@ -90,15 +91,18 @@ class Circling:
         within GAIN_WINDOW_DEG of that course, which it passes through once a circle: as soon as the gain is
         made inside the window, else at the window's end when the gain still missing is at most half of what
         the rest of the circle would add (so the achieved gain is within a third of a circle's climb of the
-        planned, and unbiased). A weak or timed-out climb is left within EXIT_COURSE_DEG of the course, or after
-        one more circle if the course never lines up."""
+        planned, and unbiased) — the rule of plans that predict the climb (``nearest_pass``). Under the thesis's
+        bookkeeping, which credits at least the planned gain, the climb goes on until the gain is made and is left
+        at the next pass of the course. A weak or timed-out climb is left within EXIT_COURSE_DEG of the course, or
+        after one more circle if the course never lines up."""
         reason = self.monitor.step(t, height, climb, dt)
         course = math.degrees(cmath.phase(ground / self.exit_tangent))      # rises through 0 as the glider turns
         missing = self.visit.planned_gain_m - (height - self.visit.entry_height_m)
-        if abs(course) < GAIN_WINDOW_DEG and (missing <= 0.0 or self._window_closing(course, dt, missing)):
-            return "gain"
-        if reason == "gain":
-            return None
+        if self.nearest_pass:
+            if abs(course) < GAIN_WINDOW_DEG and (missing <= 0.0 or self._window_closing(course, dt, missing)):
+                return "gain"
+            if reason == "gain":
+                return None
         if reason and self.leaving is None:
             self.leaving = (reason, t)
         if self.leaving is None:

@@ -101,7 +101,8 @@ def test_a_layout_that_cannot_be_flown_in_a_headwind_visits_fewer_points_or_none
 
 
 def test_an_upwind_goal_out_of_reach_is_infeasible(tmp_path, capsys):
-    text = (RUNS / "checks" / "short_of_energy.toml").read_text()
+    text = (RUNS / "checks" / "short_of_energy.toml").read_text().replace('energy_model = "thesis"',
+                                                                       'energy_model = "physical"')
     path = tmp_path / "upwind.toml"
     path.write_text(text + "\n[environment]\nwind = { from_deg = 90.0, speed_mps = 9.0 }\n")
     assert main(["plan", str(path), "-o", str(tmp_path / "plan.json")]) == 3

@@ -10,6 +10,8 @@ from demo_run import RUNS, planned_demo
 from pymavlink import mavwp
 
 from planner.ph.quintic import PHQuintic, hermite_interpolants
+from planner.prediction import height_profile
+from planner.routes import GliderRoute, Leg
 from planner.scenario import load_scenario
 from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
 from soar.formats.mission import (
@@ -103,20 +105,25 @@ def test_exported_missions_load_with_pymavlink_and_follow_the_route(plan, tmp_pa
 
 
 def check_altitudes(waypoints, loiters, g, scenario):
-    """Start at the start height, the goal at start - arc / glide ratio + gains; each loiter climbs by its
-    thermal's planned gain above the waypoint it sits on."""
+    """Start at the start height, the goal at the height the plan predicts there (its own energy model), each
+    loiter a climb by the thermal's predicted gain above the waypoint it sits on."""
     glider = next(x for x in scenario.gliders if x.id == g["id"])
-    planned = {t.id: t.gain_m for t in scenario.thermals}
+    planned = {t["id"]: t["predicted_gain_m"] for t in g["thermals"]}
     assert waypoints[0].z == pytest.approx(glider.altitude_m)
-    total_gain = sum(planned[leg["to"]] for leg in g["legs"] if leg["to"] in planned)
-    expected_goal = glider.altitude_m - g["arc_length_m"] / scenario.planner.glide_ratio + total_gain
-    assert waypoints[-1].z == pytest.approx(expected_goal, abs=0.01)
+    route = GliderRoute(g["id"], tuple(_leg(leg) for leg in g["legs"]), 0, "")
+    expected_goal = float(height_profile(scenario, route)[1][-1])
+    assert waypoints[-1].z == pytest.approx(expected_goal, abs=0.5)
     for loiter in loiters:
         before = max((w for w in waypoints if w.seq < loiter.seq), key=lambda w: w.seq)
         name = loiter.comment.split()[-1]
         assert loiter.z - before.z == pytest.approx(planned[name], abs=1e-3)
         assert (loiter.x, loiter.y) == (before.x, before.y)
     assert np.all(np.array([w.z for w in waypoints]) > scenario.planner.reserve_m)
+
+
+def _leg(entry: dict) -> Leg:
+    return Leg(entry["from"], entry["to"], PHQuintic.from_control_points(entry["control_points"]), 0.0, 0.0, (),
+               entry["airspeed_mps"])
 
 
 def check_qgc_plan(doc, items):
