@@ -12,7 +12,7 @@ from strategies import random_mission
 from planner.vsp import SOLVERS, choose, dp, exhaustive, lns
 from planner.vsp.bound import score_upper_bound
 from planner.vsp.problem import ProblemTooLarge, VspProblem
-from sim.cli import main
+from soar.cli import main
 
 #: (gliders, interest points, thermals) of the dp comparison, 10 to 18 waypoints, thermals in every one
 SIZES = [(2, 6, 4), (3, 7, 4), (2, 9, 5), (3, 9, 4), (2, 11, 5), (3, 10, 4), (2, 12, 6), (2, 13, 5)]

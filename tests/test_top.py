@@ -7,7 +7,7 @@ import pytest
 
 from planner.scenario import load_scenario, parse_scenario
 from planner.top import TopFormatError, read_best_known, read_top, scenario_document
-from sim.cli import main
+from soar.cli import main
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "top"
 SMALL = "n 4\nm 2\ntmax 12.5\n0.0\t0.0\t0\n1.0\t2.0\t10\n3.0\t1.0\t0\n5.0\t0.0\t0\n"
