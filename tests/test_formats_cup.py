@@ -59,7 +59,7 @@ def test_a_scenario_named_from_cup_plans_like_the_one_in_metres(tmp_path, tmp_pa
     scenario = load_scenario(RUNS / "demo.toml")
     write_cup(tmp_path / "demo.cup", scenario_points(scenario, LocalFrame(*DEFAULT_ORIGIN).to_geodetic))
     named = tmp_path / "demo.toml"
-    named.write_text(tomli_w.dumps(resolve_document(named_scenario("demo.cup"), named, DEFAULT_ORIGIN)))
+    named.write_text(tomli_w.dumps(named_scenario("demo.cup")))      # soar resolves the names itself
     demo_run._run(demo_run.PLAN + [str(named), "-o", str(tmp_path / "plan.json")])
     a = json.loads(planned_demo(tmp_path_factory).read_text())
     b = json.loads((tmp_path / "plan.json").read_text())
@@ -171,7 +171,7 @@ def test_a_scenario_named_from_cup_flies_like_the_one_in_metres(tmp_path, tmp_pa
     scenario = load_scenario(RUNS / "demo.toml")
     write_cup(tmp_path / "demo.cup", scenario_points(scenario, LocalFrame(*DEFAULT_ORIGIN).to_geodetic))
     named = tmp_path / "demo.toml"
-    named.write_text(tomli_w.dumps(resolve_document(named_scenario("demo.cup"), named, DEFAULT_ORIGIN)))
+    named.write_text(tomli_w.dumps(named_scenario("demo.cup")))      # soar resolves the names itself
     out = tmp_path / "flight"
     demo_run._run(demo_run.FLY + [str(named), "-o", str(out), "--rerun", "off"])
     metres = json.loads((flown_demo(tmp_path_factory) / "summary.json").read_text())["gliders"]
@@ -182,3 +182,16 @@ def test_a_scenario_named_from_cup_flies_like_the_one_in_metres(tmp_path, tmp_pa
         assert b["planned_arc_m"] == pytest.approx(a["planned_arc_m"], abs=8 * CUP_ROUNDING_M)
         assert b["final_height_m"] == pytest.approx(a["final_height_m"], abs=3.0)
         assert [t["id"] for t in b["thermals"]] == [t["id"] for t in a["thermals"]]
+
+
+def test_a_name_missing_from_the_cup_file_is_one_line_and_exit_2(tmp_path, capsys):
+    from soar.cli import main
+
+    scenario = load_scenario(RUNS / "demo.toml")
+    write_cup(tmp_path / "demo.cup", scenario_points(scenario, LocalFrame(*DEFAULT_ORIGIN).to_geodetic))
+    doc = named_scenario("demo.cup")
+    doc["interest_point"][0]["waypoint"] = "Nowhere"
+    (tmp_path / "named.toml").write_text(tomli_w.dumps(doc))
+    assert main(["plan", str(tmp_path / "named.toml"), "-o", str(tmp_path / "plan.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Nowhere" in err[0]
