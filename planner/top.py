@@ -44,15 +44,28 @@ def read_top(path: str | Path) -> TopInstance:
     return TopInstance(path.stem, m, tmax, points)
 
 
+DEPOT_CLEARANCE_M = 1.5
+
+
 def scenario_document(instance: TopInstance, scale: float = DEFAULT_SCALE_M) -> dict:
     """The scenario TOML document (a dict for ``tomli_w`` or ``parse_scenario``) of a TOP instance."""
     (sx, sy, _), (gx, gy, _) = instance.points[0], instance.points[-1]
     gliders = [{"id": f"g{k + 1}", "start": [sx * scale, sy * scale], "heading_deg": 0.0,
                 "goal": [gx * scale, gy * scale], "energy_m": instance.tmax * scale}
                for k in range(instance.n_vehicles)]
-    points = [{"id": f"p{i + 1}", "at": [x * scale, y * scale], "score": s}
+    depots = [complex(sx, sy) * scale, complex(gx, gy) * scale]
+    points = [{"id": f"p{i + 1}", "at": _off_the_depots(complex(x, y) * scale, depots), "score": s}
               for i, (x, y, s) in enumerate(instance.points) if 0 < i < len(instance.points) - 1 and s > 0]
-    return {"scenario": {"name": instance.name}, "glider": gliders, "interest_point": points}
+    return {"scenario": {"name": instance.name}, "planner": {"energy_model": "thesis"}, "glider": gliders,
+            "interest_point": points}
+
+
+def _off_the_depots(at: complex, depots: list[complex]) -> list[float]:
+    """A point on a depot moved DEPOT_CLEARANCE_M east of it: the planner needs every leg at least 1 m long
+    (``planner.scenario`` limits), and TOP's scores do not depend on so small a move."""
+    if any(abs(at - d) < 1.0 for d in depots):
+        at += DEPOT_CLEARANCE_M
+    return [at.real, at.imag]
 
 
 def read_best_known(path: str | Path) -> dict[str, float]:

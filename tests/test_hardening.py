@@ -132,11 +132,18 @@ def many_points(n: int, gliders: int = 2) -> str:
     return text
 
 
-@pytest.mark.parametrize("n, solver", [(22, "auto"), (25, "dp"), (30, "dp"), (16, "blgs"), (14, "exhaustive")])
+@pytest.mark.parametrize("n, solver", [(22, "dp"), (25, "dp"), (30, "dp"), (16, "blgs"), (14, "exhaustive")])
 def test_too_large_problems_are_refused_before_allocating(tmp_path, capsys, n, solver):
     assert main(["plan", str(write(tmp_path, many_points(n))), "--solver", solver, "--vsp-only"]) == 2
     err = one_line_error(capsys)                       # refused before allocating: no MemoryError, no traceback
     assert f"{n} waypoints" in err and "2 gliders" in err and "--solver lns" in err
+
+
+def test_auto_takes_the_large_mission_solver_where_dp_would_be_refused(tmp_path):
+    from planner.vsp import choose
+
+    problem = VspProblem.from_scenario(load_scenario(write(tmp_path, many_points(22))))
+    assert choose(problem)[0] == "lns"
 
 
 def test_size_limit_is_configurable(tmp_path, capsys, monkeypatch):

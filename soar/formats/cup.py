@@ -136,6 +136,8 @@ def resolve_document(doc: dict, scenario_path, default_origin: tuple[float, floa
     no ``waypoints`` key, so every reader of the TOML (scenario loader, thermal field, batch derivation) can call
     this first and stay as it is. Errors are one-line ``CupError``s naming the scenario file and the field.
     """
+    if not _shaped(doc):
+        return doc                          # the scenario reader reports what is wrong with it
     head = dict(doc.get("scenario", {}))
     cup_name = head.pop("waypoints", None)
     uses = _named_fields(doc)
@@ -152,6 +154,13 @@ def resolve_document(doc: dict, scenario_path, default_origin: tuple[float, floa
                         for i, t in enumerate(doc.get(section, []))]
     out["glider"] = [_resolve_glider(scenario_path, i, g, local) for i, g in enumerate(doc.get("glider", []))]
     return {k: v for k, v in out.items() if v != [] or k in doc}
+
+
+def _shaped(doc) -> bool:
+    """Tables and arrays of tables where a scenario has them (else there is nothing to resolve safely)."""
+    return (isinstance(doc, dict) and isinstance(doc.get("scenario", {}), dict)
+            and all(isinstance(doc.get(s, []), list) and all(isinstance(t, dict) for t in doc.get(s, []))
+                    for s in ("interest_point", "thermal", "glider")))
 
 
 def _named_fields(doc: dict) -> list[str]:
