@@ -12,6 +12,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")      # before the import: no banner
 import jsbsim  # noqa: E402
@@ -49,10 +50,10 @@ class InitialState:
     terrain_m: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class State:
+class State(NamedTuple):
     """The SI flight state: position (geodetic, height above ground), air and ground velocity, attitude and
-    the rates the inner loops damp with (roll rate p, pitch-angle rate; not body q, which a turn makes non-zero)."""
+    the rates the inner loops damp with (roll rate p, pitch-angle rate; not body q, which a turn makes non-zero).
+    A named tuple: it is built every step, and a tuple is the cheapest record Python builds."""
 
     t: float
     lat_deg: float
@@ -130,8 +131,8 @@ class Airframe:
         return self._state[0].get_double_value()
 
     def state(self) -> State:
-        (t, lat, lon, h, v, hdot, phi, theta, psi, beta, alpha, ve, vn, p, thetadot) = (
-            n.get_double_value() for n in self._state)
+        (t, lat, lon, h, v, hdot, phi, theta, psi, beta, alpha, ve, vn, p, thetadot) = [
+            n.get_double_value() for n in self._state]
         return State(t, lat, lon, h * FT, v * FPS, hdot * FPS, phi, theta, psi, beta, alpha, ve * FPS, vn * FPS, p,
                      thetadot)
 
