@@ -23,7 +23,7 @@ from planner.routes import GliderRoute
 from planner.scenario import Scenario
 from planner.vsp import SOLVERS, plan_visits
 from planner.vsp.guard import check_size, memory_limit_bytes
-from planner.vsp.heights import HeightCosts, solve_in_height
+from planner.vsp.heights import solve_in_height
 from planner.vsp.problem import VisitPlan, VspProblem
 
 #: rounds of raising a glider's reserve by what its PH route falls short of it under the full model
@@ -64,8 +64,7 @@ def _plan_in_the_air(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
     forecast = Forecast(scenario)
     extra, heights = np.zeros(len(scenario.gliders)), None
     for _ in range(TIGHTENING_ROUNDS):
-        visit_plan, heights = solve_in_height(forecast, SOLVERS[solver], extra, heights)
-        problem = HeightCosts(forecast, heights, extra).problem()
+        visit_plan, problem, heights = solve_in_height(forecast, SOLVERS[solver], extra, heights)
         if not visit_plan.feasible:
             raise InfeasibleScenario(explain_infeasible(scenario, problem, "in the forecast air"))
         visits = visits_of(scenario, visit_plan, problem, "height")

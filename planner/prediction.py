@@ -133,6 +133,14 @@ class Forecast:
         """The curvature bound of a leg: the bank limit at the largest ground speed it can have, V + |wind|."""
         return kappa_max(self.settings.bank_limit_deg, airspeed_mps + abs(self.wind))
 
+    def straight_loss(self, a: complex, b: complex, height: float) -> float:
+        """Height lost on the straight glide a -> b from this height at its airspeed, the lift and sink met
+        included (inf when the wind allows no progress along it)."""
+        if a == b:
+            return 0.0
+        _, leg = self.fly(Track.straight(a, b), height, self.airspeed(a, b))
+        return leg.height_loss_m if math.isfinite(leg.end_height_m) else math.inf
+
     def loss_per_metre(self, a: complex, b: complex, airspeed: float) -> float:
         """Straight-glide height loss per metre of ground along a -> b in the wind (no updraft): sink / Vg."""
         ground = _ground_speed(airspeed, self.wind, (b - a) / abs(b - a)) if a != b else airspeed

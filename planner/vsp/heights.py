@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from planner.energy import start_height_m
-from planner.prediction import Forecast, Track
+from planner.prediction import Forecast
 from planner.vsp.problem import VisitPlan, VspProblem
 
 SETTLED_M = 1.0
@@ -53,10 +53,7 @@ class HeightCosts:
 
     def loss(self, a: complex, b: complex, height: float) -> float:
         """Height lost on the straight glide a -> b from this height (inf when the wind allows no progress)."""
-        if a == b:
-            return 0.0
-        _, leg = self.forecast.fly(Track.straight(a, b), height, self.forecast.airspeed(a, b))
-        return leg.height_loss_m if math.isfinite(leg.end_height_m) else math.inf
+        return self.forecast.straight_loss(a, b, height)
 
     def problem(self) -> VspProblem:
         scenario, n = self.scenario, len(self.entry)
@@ -115,26 +112,26 @@ def initial_heights(forecast: Forecast) -> dict[str, float]:
     for w in scenario.waypoints:
         arrivals = []
         for g in scenario.gliders:
-            a, b, h = complex(*g.start), complex(*w.at), start_height_m(scenario, g)
-            _, leg = forecast.fly(Track.straight(a, b), h, forecast.airspeed(a, b)) if a != b else (None, None)
-            arrivals.append(h if leg is None else leg.end_height_m)
+            h = start_height_m(scenario, g)
+            arrivals.append(h - forecast.straight_loss(complex(*g.start), complex(*w.at), h))
         out[w.id] = max(max(arrivals), 0.0) if all(math.isfinite(a) for a in arrivals) else 0.0
     return out
 
 
 def solve_in_height(forecast: Forecast, solve, extra_reserve: np.ndarray,
-                    heights: dict[str, float] | None = None) -> tuple[VisitPlan, dict[str, float]]:
+                    heights: dict[str, float] | None = None) -> tuple[VisitPlan, VspProblem, dict[str, float]]:
     """Solve the VSP in metres of height, rebuilding the costs at the solution's own heights until they settle;
-    returns the plan and the nominal heights it was built at."""
+    returns the plan, the problem it solves, and the waypoint heights along it (for the routes)."""
     heights = dict(heights or initial_heights(forecast))
     for _ in range(MAX_ROUNDS):
         costs = HeightCosts(forecast, heights, extra_reserve)
-        plan = solve(costs.problem())
+        problem = costs.problem()
+        plan = solve(problem)
         if not plan.feasible:
-            return plan, heights
+            return plan, problem, heights
         arrived = costs.arrival_heights(plan)
         settled = all(abs(h - heights[k]) <= SETTLED_M for k, h in arrived.items())
         heights.update({k: max(h, 0.0) for k, h in arrived.items()})
         if settled:
             break
-    return plan, heights
+    return plan, problem, heights
