@@ -95,9 +95,20 @@ class ThermalField:
 
     @classmethod
     def of(cls, scenario: Scenario) -> "ThermalField":
-        """The field of a scenario's thermals and environment."""
+        """The field of a scenario's forecast thermals and environment (what the planner sees)."""
         env: Environment = scenario.environment
         return cls(list(scenario.thermals), env.wind_mps, env.sink_mps, env.area_m2)
+
+    @classmethod
+    def actual(cls, scenario: Scenario) -> "ThermalField":
+        """The field of the air the flight meets (``Scenario.actual_air``): the physics' field, never the
+        planner's or the autopilot's."""
+        air = scenario.actual_air
+        env = air.environment
+        return cls(list(air.thermals), env.wind_mps, env.sink_mps, env.area_m2)
+
+    def has(self, thermal_id: str) -> bool:
+        return thermal_id in self._index
 
     @classmethod
     def from_scenario(cls, path: str | Path) -> "ThermalField":

@@ -95,8 +95,18 @@ def polar_speed_range(aircraft: str) -> tuple[float, float]:
 def circling_bank_deg(aircraft: str, default: float) -> float:
     """The bank the autopilot circles thermals at (``[thermal.bank_deg]`` of the aircraft's params.toml, read
     as plain data, as the polar is), so that the planner predicts the climb of the circle actually flown."""
+    return _autopilot_value(aircraft, "thermal", "bank_deg", default)
+
+
+def centring_bank_deg(aircraft: str, default: float) -> float:
+    """The largest bank the autopilot allows on a thermalling circle (``[centring.max_bank_deg]``): with the
+    circling bank it sets the circle's radius in wind (``flight_mechanics.thermalling_radius``)."""
+    return _autopilot_value(aircraft, "centring", "max_bank_deg", default)
+
+
+def _autopilot_value(aircraft: str, section: str, key: str, default: float) -> float:
     path = aircraft_folder(aircraft) / "params.toml"
     if not path.exists():
         return default
-    entry = tomllib.loads(path.read_text(encoding="utf-8")).get("thermal", {}).get("bank_deg", {})
+    entry = tomllib.loads(path.read_text(encoding="utf-8")).get(section, {}).get(key, {})
     return float(entry.get("value", default))

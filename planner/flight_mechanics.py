@@ -18,6 +18,13 @@ def circling_radius(speed_mps: float, bank_deg: float) -> float:
     return speed_mps ** 2 / (G * math.tan(math.radians(bank_deg)))
 
 
+def thermalling_radius(speed_mps: float, wind_mps: float, bank_deg: float, max_bank_deg: float) -> float:
+    """Radius of the thermalling circle (the planner predicts the climb on it, the autopilot flies it): the
+    circling bank's radius at the airspeed, widened where the wind needs it, so that the largest speed relative
+    to the thermal's centre, airspeed + wind, still turns within the largest bank allowed on the circle."""
+    return max(circling_radius(speed_mps, bank_deg), circling_radius(speed_mps + wind_mps, max_bank_deg))
+
+
 def turn_sink_coefficient(polar: dict, speed_mps: float) -> float:
     """c in sink(kappa) / sink(0) = 1 + c kappa^2 for the polar's parabolic drag model at airspeed V.
 

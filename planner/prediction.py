@@ -6,9 +6,10 @@ same model the flight flies through) — and from the aircraft's measured polar 
   speed). Along the path, the ground speed comes from the wind triangle, the bank from the ground curvature at
   the ground speed (tan phi = Vg^2 kappa / g), the sink from the polar at (V, phi), and the air's updraft at the
   glider's position and height is integrated in: dh/dt = updraft - sink, dt = ds / Vg.
-* Thermals: the glider circles at the autopilot's circling bank and the planned cruise speed, on the radius that
-  bank holds at airspeed + wind (the circle is fixed to the ground); the achievable climb at a height is the
-  field's updraft on that radius minus the circling sink. The climb goes on
+* Thermals: the glider circles at the autopilot's circling bank and the planned cruise speed around the
+  thermal's centre, on the radius ``flight_mechanics.thermalling_radius`` gives (the circling bank's, widened
+  in wind so that airspeed + wind turns within the centring bank limit); the achievable climb at a height is
+  the field's updraft on that radius minus the circling sink. The climb goes on
   from the entry height until the planned gain, the ceiling (the thermal's top or ``[planner] ceiling_m``) or a
   height where it falls below ``min_climb_mps``; no gain at all where it is already below that at entry.
   Circling time is gain / climb, integrated over height; the climb drifts with the wind, so it ends over the
@@ -24,9 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.air import ThermalField
-from planner.aircraft import circling_bank_deg, load_polar
+from planner.aircraft import centring_bank_deg, circling_bank_deg, load_polar
 from planner.energy import planned_gain, start_height_m
-from planner.flight_mechanics import DEFAULT_BANK_LIMIT_DEG, G, circling_radius, kappa_max
+from planner.flight_mechanics import DEFAULT_BANK_LIMIT_DEG, G, kappa_max, thermalling_radius
 from planner.glide import GlidePolar
 from planner.ph.quintic import PHQuintic
 from planner.routes import GliderRoute
@@ -116,7 +117,8 @@ class Forecast:
         self.polar = GlidePolar(load_polar(scenario.aircraft))
         self.circling_speed = self.settings.cruise_speed_mps
         bank = circling_bank_deg(scenario.aircraft, DEFAULT_BANK_LIMIT_DEG)
-        self.circling_radius = circling_radius(self.circling_speed + abs(self.wind), bank)   # as sim.thermalling
+        max_bank = centring_bank_deg(scenario.aircraft, bank)
+        self.circling_radius = thermalling_radius(self.circling_speed, abs(self.wind), bank, max_bank)  # as flown
         self.circling_sink = float(self.polar.sink(self.circling_speed, math.radians(bank)))
         self.thermals = {t.id: t for t in scenario.thermals}
 

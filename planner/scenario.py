@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -35,15 +35,19 @@ FIELD_MARGIN_M = 1000.0    # Allen's mass balance is kept over the scenario's bo
 
 #: Allowed keys of each table. Sections of later stages are added here, in one place.
 SCHEMA: dict[str, set[str]] = {
-    "root": {"scenario", "planner", "glider", "interest_point", "thermal", "environment"},
+    "root": {"scenario", "planner", "glider", "interest_point", "thermal", "environment", "actual_thermal"},
     "scenario": {"name", "aircraft", "origin"},
     "origin": {"lat", "lon"},
     "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps", "energy_model", "ceiling_m",
                 "min_climb_mps", "memory_limit_gb"},
     "glider": {"id", "start", "heading_deg", "goal", "goal_heading_deg", "altitude_m", "energy_m"},
     "interest_point": {"id", "at", "score"},
-    "thermal": {"id", "at", "gain_m", "energy_m", "model", "w_star_mps", "peak_mps", "zi_m", "radius_m"},
-    "environment": {"wind", "sink_mps", "area_m2"},
+    "thermal": {"id", "at", "gain_m", "energy_m", "model", "w_star_mps", "peak_mps", "zi_m", "radius_m", "actual"},
+    "environment": {"wind", "sink_mps", "area_m2", "actual"},
+    # the air the flight meets where it differs from the forecast (the planner never reads these)
+    "actual": {"at", "offset_m", "w_star_mps", "peak_mps", "zi_m", "radius_m", "exists"},
+    "actual_thermal": {"id", "at", "model", "w_star_mps", "peak_mps", "zi_m", "radius_m"},
+    "actual_environment": {"wind", "sink_mps"},
     "wind": {"from_deg", "speed_mps"},
 }
 SCHEMA["planner"] |= {"memory_limit_gb"}      # the planner's size guard (planner.vsp.guard)
@@ -188,6 +192,20 @@ class Environment:
 
 
 @dataclass(frozen=True)
+class ActualAir:
+    """The air the flight meets: the forecast thermals as they turned out (moved, stronger or weaker, or gone),
+    thermals the forecast missed, and the wind. Only the flight's physics and the scoring after the flight read
+    it; the planner and the autopilot know the forecast (``Scenario.thermals`` and ``Scenario.environment``)."""
+
+    thermals: tuple[Thermal, ...]
+    environment: Environment
+    missing: tuple[str, ...] = ()      # forecast thermals that do not exist
+
+    def thermal(self, thermal_id: str) -> Thermal | None:
+        return next((t for t in self.thermals if t.id == thermal_id), None)
+
+
+@dataclass(frozen=True)
 class PlannerSettings:
     """How to plan: ``cruise_speed_mps`` is the polar's best-glide speed unless the scenario fixes it; under the
     physical model each leg is then flown at its speed to fly (``speed_to_fly``), else at the fixed speed."""
@@ -216,6 +234,12 @@ class Scenario:
     path: str = "<memory>"
     origin: tuple[float, float] | None = None      # (lat, lon) of the local frame's origin, for the harness
     environment: Environment = field(default_factory=Environment)
+    actual: ActualAir | None = None                 # None: the air is as forecast
+
+    @property
+    def actual_air(self) -> ActualAir:
+        """The air the flight meets (the forecast, unless the scenario says otherwise)."""
+        return self.actual if self.actual is not None else ActualAir(self.thermals, self.environment)
 
     @property
     def waypoints(self) -> tuple[InterestPoint | Thermal, ...]:
@@ -398,12 +422,74 @@ def _environment(path: Path, doc: dict, points: list[Point]) -> Environment:
     """[environment]: wind blowing *from* a compass direction, uniform sink, Allen's balancing area (default:
     the bounding box of the thermals, starts and goals grown by FIELD_MARGIN_M)."""
     env = Table(path, "environment", doc.get("environment", {}), "environment")
-    wind = (0.0, 0.0)
-    if env.has("wind"):
-        w = Table(path, "environment.wind", env.data["wind"], "wind")
-        wind = wind_vector(w.number("from_deg"), w.number("speed_mps", minimum=0.0))
     area = env.number("area_m2", default=_bounding_area(points), positive=True)
-    return Environment(wind, env.number("sink_mps", default=0.0, minimum=0.0), area)
+    return Environment(_wind(env, (0.0, 0.0)), env.number("sink_mps", default=0.0, minimum=0.0), area)
+
+
+def _wind(env: Table, default: tuple[float, float]) -> tuple[float, float]:
+    if not env.has("wind"):
+        return default
+    w = Table(env.path, env._name("wind"), env.data["wind"], "wind")
+    return wind_vector(w.number("from_deg"), w.number("speed_mps", minimum=0.0))
+
+
+# --- the actual air -----------------------------------------------------------------------------------------
+def _actual_air(path: Path, doc: dict, thermals: list[Thermal], environment: Environment,
+                seen: dict[str, str]) -> ActualAir | None:
+    """The air the flight meets, from each thermal's ``actual = {...}``, the ``[[actual_thermal]]`` tables and
+    ``[environment.actual]``; None when the scenario has none of them (the air is as forecast)."""
+    raw_env = doc.get("environment", {}).get("actual") if isinstance(doc.get("environment"), dict) else None
+    changed = [i for i, raw in enumerate(doc.get("thermal", [])) if "actual" in raw]
+    if raw_env is None and not changed and "actual_thermal" not in doc:
+        return None
+    actual, missing = [], []
+    for i, (raw, forecast) in enumerate(zip(doc.get("thermal", []), thermals)):
+        if "actual" not in raw:
+            actual.append(forecast)
+            continue
+        turned_out = _actual_thermal(Table(path, f"thermal[{i}].actual", raw["actual"], "actual"), forecast)
+        if turned_out is None:
+            missing.append(forecast.id)
+        else:
+            actual.append(turned_out)
+    for i, raw in enumerate(_tables(path, doc, "actual_thermal")):
+        t = Table(path, f"actual_thermal[{i}]", raw, "actual_thermal")
+        model, strength, size, top = _thermal_physics(t)
+        actual.append(Thermal(_unique_id(path, t, seen), t.point("at"), 0.0, None, model, strength, size, top))
+    env = environment
+    if raw_env is not None:
+        t = Table(path, "environment.actual", raw_env, "actual_environment")
+        env = Environment(_wind(t, environment.wind_mps), t.number("sink_mps", environment.sink_mps, minimum=0.0),
+                          environment.area_m2)
+    return ActualAir(tuple(actual), env, tuple(missing))
+
+
+def _actual_thermal(t: Table, forecast: Thermal) -> Thermal | None:
+    """A forecast thermal as it turned out: ``exists = false`` (None), else moved (``at``, or ``offset_m``
+    from the forecast place) and with its own strength and size where given."""
+    exists = t.data.get("exists", True)
+    if not isinstance(exists, bool):
+        t.fail("exists", "must be true or false")
+    if not exists:
+        others = sorted(set(t.data) - {"exists"})
+        if others:
+            t.fail(others[0], "a thermal that does not exist has no other actual values")
+        return None
+    if t.has("at") and t.has("offset_m"):
+        t.fail("offset_m", "give at most one of at and offset_m")
+    at = forecast.at
+    if t.has("at"):
+        at = t.point("at")
+    elif t.has("offset_m"):
+        dx, dy = t.point("offset_m")
+        at = (forecast.at[0] + dx, forecast.at[1] + dy)
+    strength_key, _, size_key, _ = THERMAL_DEFAULTS[forecast.model]
+    for key in set(t.data) & ({"w_star_mps", "peak_mps", "zi_m", "radius_m"} - {strength_key, size_key, "zi_m"}):
+        t.fail(key, f"belongs to the other thermal model (this one is {forecast.model})")
+    strength = t.number(strength_key, forecast.strength_mps, positive=True)
+    size = t.number(size_key, forecast.size_m, positive=True)
+    top = size if forecast.model == "allen" else t.number("zi_m", forecast.top_m, positive=True)
+    return replace(forecast, at=at, strength_mps=strength, size_m=size, top_m=top)
 
 
 def wind_vector(from_deg: float, speed_mps: float) -> tuple[float, float]:
@@ -455,8 +541,10 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
         t = Table(path, f"thermal[{i}]", raw, "thermal")
         thermals.append(_thermal(t, _unique_id(path, t, seen), settings))
     points = [t.at for t in thermals] + [g.start for g in gliders] + [g.goal for g in gliders]
+    environment = _environment(path, doc, points)
     scenario = Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings, aircraft,
-                        str(path), _origin(path, head), _environment(path, doc, points))
+                        str(path), _origin(path, head), environment,
+                        _actual_air(path, doc, thermals, environment, seen))
     check_limits(path, doc, scenario)
     return scenario
 
@@ -544,7 +632,30 @@ def check_limits(path: Path, doc: dict, scenario: Scenario) -> None:
         w = Table(path, "environment.wind", env.data["wind"], "wind")
         for key in ("speed_mps", "from_deg"):
             _within(w, key, w.data[key], LIMITS[f"environment.wind.{key}"])
+    _actual_limits(path, doc)
     _separations(path, doc, scenario)
+
+
+def _actual_limits(path: Path, doc: dict) -> None:
+    """The actual air's values within the same physical ranges as the forecast's."""
+    tables = [(f"thermal[{i}].actual", raw["actual"], "actual") for i, raw in enumerate(doc.get("thermal", []))
+              if "actual" in raw]
+    tables += [(f"actual_thermal[{i}]", raw, "actual_thermal") for i, raw in enumerate(doc.get("actual_thermal", []))]
+    for where, raw, schema in tables:
+        t = Table(path, where, raw, schema)
+        if schema == "actual_thermal":
+            _name(t, "id", raw["id"])
+        for key in ("at", "offset_m"):
+            if t.has(key):
+                _coordinates(t, key)
+        for key in ("w_star_mps", "peak_mps", "zi_m", "radius_m"):
+            if t.has(key):
+                _within(t, key, raw[key], LIMITS[f"thermal.{key}"])
+    env = doc.get("environment", {}).get("actual")
+    if env is not None and "wind" in env:
+        w = Table(path, "environment.actual.wind", env["wind"], "wind")
+        for key in ("speed_mps", "from_deg"):
+            _within(w, key, w.data[key], LIMITS[f"environment.wind.{key}"])
 
 
 def _separations(path: Path, doc: dict, scenario: Scenario) -> None:

@@ -14,20 +14,25 @@ from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 from planner.air import ThermalField
+from planner.aircraft import load_polar
 from planner.energy import planned_gain, start_height_m
+from planner.glide import GlidePolar
 from planner.plans import Plan
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
 from sim.control import InnerLoops
 from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
-from sim.guidance import lateral_bank
+from sim.guidance import circle_geometry, lateral_bank
 from sim.jsbsim_io import Airframe, InitialState, State
 from sim.modes import Mode, ModeMachine
 from sim.params import AircraftParams, load_params
 from sim.records import FlightRecord, to_columns
 from sim.route import Projection, RouteTracker
-from sim.thermalling import Circling, ThermalVisit
+from sim.sensors import Reading, Sensors
+from sim.thermalling import Circling, ThermalForecast, ThermalVisit
 from sim.trim import trim_glider
+
+NO_ESTIMATE = (math.nan,) * 6            # the thermal columns of a record flown outside a thermal
 
 
 @dataclass(frozen=True)
@@ -71,13 +76,20 @@ class GliderFlight:
 
 
 class Pilot:
-    """One glider's flight: its airframe, autopilot state and records."""
+    """One glider's flight: its airframe, sensors, autopilot state and records. The physics flies through the
+    actual air (``air``); the autopilot knows the forecast (``forecast``) and what its sensors measure."""
 
     def __init__(self, scenario: Scenario, route: GliderRoute, params: AircraftParams, air: ThermalField,
-                 frame: LocalFrame, config: FlightConfig, recorders: tuple = ()):
+                 frame: LocalFrame, config: FlightConfig, recorders: tuple = (), forecast: ThermalField | None = None,
+                 seed: int = 0):
         self.scenario, self.air, self.frame, self.config = scenario, air, frame, config
+        self.forecast = forecast if forecast is not None else ThermalField.of(scenario)
         self.params, self.recorders = params, recorders
         self.glider = scenario.glider(route.id)
+        guidance_dt = config.dt * max(1, int(round(1.0 / (config.guidance_hz * config.dt))))
+        self.sensors = Sensors(params.sensors, GlidePolar(load_polar(scenario.aircraft)), seed,
+                               scenario.gliders.index(self.glider), guidance_dt)
+        self.reading: Reading | None = None
         self.tracker = RouteTracker(route)
         self.legs = route.legs
         self.thermal_ids = {t.id for t in scenario.thermals}
@@ -130,7 +142,8 @@ class Pilot:
         ground = state.ground_velocity
         self._count += 1
         if self._count % self._guidance_every == 0:           # outer loop at guidance_hz, inner loops every step
-            self.bank, self.projection = self._guidance(state, here, ground)
+            self.reading = self.sensors.read(state, here)
+            self.bank, self.projection = self._guidance(state, self.reading)
             self._track_interest_points(t, here, self.projection)
         airspeed = self.speed if self.mode is Mode.THERMAL else self.leg_airspeeds[self.leg]
         self.airframe.set_controls(*self.loops.step(state, self.bank, airspeed, self.config.dt))
@@ -140,9 +153,11 @@ class Pilot:
         self.result.flown_distance_m += abs(ground) * self.config.dt
         return self._check_end(t, here, height, self.projection)
 
-    def _guidance(self, state: State, here: complex, ground: complex) -> tuple[float, Projection | None]:
+    def _guidance(self, state: State, reading: Reading) -> tuple[float, Projection | None]:
+        """Bank to follow the route (or the thermalling circle), from what the sensors measure."""
         if self.mode is Mode.THERMAL:
-            return self._thermal_guidance(state, here, ground), None
+            return self._thermal_guidance(reading), None
+        here, ground = reading.position, reading.ground_velocity
         previous = self.leg
         cold = self.mode is Mode.REJOIN and self.t_leg == 0
         projection = self.tracker.project(here, self.leg, self.t_leg, cold=cold)
@@ -159,15 +174,19 @@ class Pilot:
         return bank, projection
 
     # --- thermals ------------------------------------------------------------------------------------
-    def _thermal_guidance(self, state: State, here: complex, ground: complex) -> float:
+    def _thermal_guidance(self, reading: Reading) -> float:
+        """Circle the estimated centre (or fly the search spiral) relative to the centre's own motion."""
         circling = self.circling
-        centre = self.air.centre_at(circling.visit.id, state.height_m)
-        tangent, curvature, cross = circling.circle(here, centre)
-        bank = lateral_bank(self.params.guidance, ground, tangent, curvature, cross, self.bank_limit)
-        reason = circling.update(state.t, state.height_m, state.climb_mps,
-                                 self.config.dt * self._guidance_every, ground)
+        dt = self.config.dt * self._guidance_every
+        if circling.ekf_due(reading.t):
+            circling.measure(reading, self.sensors.netto_since_last(reading.bank_rad))
+        centre, radius, drift = circling.target(reading, dt)
+        tangent, curvature, cross = circle_geometry(reading.position, centre, radius)
+        bank = lateral_bank(self.params.guidance, reading.ground_velocity - drift, tangent, curvature, cross,
+                            circling.bank_limit_rad)
+        reason = circling.update(reading, dt)
         if reason:
-            self._leave_thermal(state.t, state.height_m, reason)
+            self._leave_thermal(reading.t, reading.height_m, reason)
         return bank
 
     def _enter_thermal(self, state: State, thermal_id: str) -> None:
@@ -175,16 +194,24 @@ class Pilot:
         visit = ThermalVisit(thermal_id, self.planned_gains[thermal_id], state.t, state.height_m)
         leg_out = self.legs[self.leg]                          # the projection has already moved on to it
         exit_tangent = self.tracker.project(leg_out.curve.p0, self.leg, 0.0).tangent
-        self.circling = Circling(self.params.thermal, visit, self.speed, exit_tangent,
-                                 math.hypot(self.wind_east, self.wind_north), self.tracker.route.prediction is not None)
+        self.sensors.netto_since_last(state.bank_rad)          # the netto average starts here
+        self.circling = Circling(self.params.thermal, self.params.centring, visit, self._forecast_of(thermal_id),
+                                 self.speed, exit_tangent, self.reading.wind, self.scenario.planner.ceiling_m,
+                                 self.tracker.route.prediction is not None)
         self._event({"t": state.t, "type": "thermal_entered", "id": thermal_id, "height_m": state.height_m})
 
+    def _forecast_of(self, thermal_id: str) -> ThermalForecast:
+        """What the forecast says of a thermal: its leaning centre, rise rate and peak at the glider's height."""
+        field, thermal = self.forecast, next(t for t in self.scenario.thermals if t.id == thermal_id)
+        centre = field.centre_at(thermal_id, self.reading.height_m)
+        peak = field.updraft_at(centre.real, centre.imag, self.reading.height_m) + field.sink_mps
+        return ThermalForecast(lambda z: field.centre_at(thermal_id, z), thermal.rise_rate_mps, peak)
+
     def _leave_thermal(self, t: float, height: float, reason: str) -> None:
-        v = self.circling.visit
-        v.exit_t, v.exit_height_m, v.reason = t, height, reason
+        v = self.circling.finish(t, height, reason)
         self.result.thermals.append(v)
         self._event({"t": t, "type": "thermal_left", "id": v.id, "height_m": height, "gain_m": v.achieved_gain_m,
-                     "reason": reason})
+                     "reason": reason, "found": v.found, "search_time_s": v.search_time_s})
         self.modes.go(Mode.REJOIN)
         self.t_leg, self.circling = 0.0, None
 
@@ -208,10 +235,20 @@ class Pilot:
         cross = projection.cross_track if projection is not None else math.nan
         record = FlightRecord(s.t, x, y, s.height_m, s.lat_deg, s.lon_deg, s.airspeed_mps, s.climb_mps, s.bank_rad,
                               s.pitch_rad, s.heading_rad, s.sideslip_rad, updraft, int(self.mode), progress, cross,
-                              self.leg)
+                              self.leg, *self._thermal_columns(s.height_m))
         self.records.append(record)
         for recorder in self.recorders:
             recorder.record(self.result.id, record)
+
+    def _thermal_columns(self, height: float) -> tuple[float, ...]:
+        """The estimate (centre, radius, strength) and the actual centre while thermalling, for the records."""
+        if self.circling is None:
+            return NO_ESTIMATE
+        estimate = self.circling.ekf.estimate
+        thermal = self.circling.visit.id
+        actual = self.air.centre_at(thermal, height) if self.air.has(thermal) else complex(math.nan, math.nan)
+        return (estimate.centre.real, estimate.centre.imag, estimate.radius_m, estimate.strength_mps, actual.real,
+                actual.imag)
 
     def _event(self, event: dict) -> None:
         self.result.events.append(event)
@@ -266,15 +303,18 @@ class Pilot:
 
 
 def fly_plan(scenario: Scenario, plan: Plan, air: ThermalField | None = None, config: FlightConfig = FlightConfig(),
-             recorders: tuple = ()) -> list[GliderFlight]:
+             recorders: tuple = (), seed: int = 0) -> list[GliderFlight]:
     """Fly every glider of a plan (its routes), each in its own JSBSim instance, stepped in lockstep so that
-    what the recorders receive is in time order; ``air`` defaults to the scenario's own field. The recorders
+    what the recorders receive is in time order. ``air`` is the air the physics flies through (default: the
+    scenario's actual air); the autopilot knows the forecast. ``seed`` seeds the sensors' noise. The recorders
     are closed on every path out (exceptions, Ctrl-C, and SIGTERM, which ``soar`` turns into SystemExit)."""
     try:
-        air = air if air is not None else ThermalField.of(scenario)
+        air = air if air is not None else ThermalField.actual(scenario)
+        forecast = ThermalField.of(scenario)
         params = load_params(scenario.aircraft)
         frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
-        pilots = [Pilot(scenario, route, params, air, frame, config, recorders) for route in plan.routes.gliders]
+        pilots = [Pilot(scenario, route, params, air, frame, config, recorders, forecast, seed)
+                  for route in plan.routes.gliders]
         _lockstep(pilots)
         return [p.finish() for p in pilots]
     finally:

@@ -56,13 +56,51 @@ class ThermalGains:
 
 
 @dataclass(frozen=True)
+class SensorNoise:
+    """Noise of what the autopilot measures (``sim.sensors``): one standard deviation of each."""
+
+    gps_error_m: float              # GPS position error, a slowly wandering (Gauss-Markov) error per axis
+    gps_correlation_s: float        # its correlation time
+    gps_velocity_noise_mps: float   # white, per axis and fix
+    airspeed_noise_mps: float       # white, per reading
+    vario_noise_mps: float          # white, per reading of the total-energy variometer
+    wind_filter_s: float            # time constant of the wind estimate (ground minus air velocity)
+
+
+@dataclass(frozen=True)
+class CentringGains:
+    """Finding and centring a thermal (``sim.centring``, ``sim.thermalling``): the EKF's priors and noises, the
+    search pattern's bounds, and the bank allowed for centring corrections."""
+
+    ekf_hz: float                   # EKF updates per second (fed the netto vario averaged since the last one)
+    initial_radius_m: float         # prior thermal radius R (Gaussian model of the EKF)
+    initial_radius_sd_m: float
+    initial_centre_sd_m: float      # prior uncertainty of the forecast centre, per axis
+    initial_strength_sd_mps: float
+    min_radius_m: float             # R is kept above this (ArduPilot: 40 m for its full-size gliders)
+    strength_walk_mps: float        # process noise, per square root of a second
+    radius_walk_m: float
+    centre_walk_m: float
+    measurement_noise_mps: float    # netto noise plus the Gaussian model's misfit to the real updraft
+    found_netto_mps: float          # a thermal is found where the filtered netto exceeds this
+    netto_filter_s: float           # time constant of that filter
+    search_radius_m: float          # the search spiral ends at this distance from the forecast centre
+    search_spacing_m: float         # distance between its turns
+    search_time_s: float            # and no later than this after it began
+    max_bank_deg: float             # bank allowed on the circle (the circling bank plus room to correct in wind)
+
+
+@dataclass(frozen=True)
 class AircraftParams:
     inner: InnerGains
     guidance: GuidanceGains
     thermal: ThermalGains
+    sensors: SensorNoise
+    centring: CentringGains
 
 
-SECTIONS = {"inner": InnerGains, "guidance": GuidanceGains, "thermal": ThermalGains}
+SECTIONS = {"inner": InnerGains, "guidance": GuidanceGains, "thermal": ThermalGains, "sensors": SensorNoise,
+            "centring": CentringGains}
 
 
 def load_params(aircraft: str) -> AircraftParams:

@@ -32,6 +32,12 @@ class FlightRecord(NamedTuple):
     s_m: float               # planned arc length at the nearest route point (NaN while circling)
     cross_track_m: float     # positive: left of the route (NaN while circling)
     leg: int                 # index of the route leg being flown
+    estimate_x: float        # while thermalling: the EKF's thermal centre (m east; NaN otherwise)
+    estimate_y: float
+    estimate_radius_m: float     # its Gaussian radius R
+    estimate_strength_mps: float     # its peak W
+    actual_x: float          # the actual air's centre of that thermal at the glider's height (NaN: none there)
+    actual_y: float
 
 
 RECORD_FIELDS = FlightRecord._fields

@@ -1,9 +1,18 @@
-"""Thermalling (ours; the thesis plans no climb): circling a thermal waypoint, deciding when the climb is done,
-and leaving on the next leg's course.
+"""Thermalling (ours; the thesis plans no climb): finding a thermal where the forecast put it, centring it from the
+netto variometer, deciding when the climb is done, and leaving on the next leg's course.
 
-On reaching a thermal waypoint the glider circles the thermal's centre at its current height (drifted with the
-wind) at the thermalling bank until it has gained the planned height (it leaves on the next leg's course at the
-pass nearest to that height) or its filtered climb stays weak (it leaves at the next pass of that course).
+On reaching a thermal waypoint the glider circles the forecast centre (at its height, leaning with the forecast
+wind) while an EKF (``sim.centring``), seeded with the forecast, folds in the netto readings; the circle follows
+the estimate. If the filtered netto has not found lift after ``SEARCH_AFTER_CIRCLES`` circles, it searches: an
+Archimedean spiral out from the forecast centre, ``search_spacing_m`` between turns, until lift is felt (the EKF
+starts again where it was), ``search_radius_m`` is reached or ``search_time_s`` has passed (``not_found``).
+
+The circle is flown around the estimated centre, which moves as the glider climbs through a column that leans
+downwind (wind x climb / rise rate); the guidance steers relative to that motion, so the bank varies only with
+the wind relative to the thermal, within ``max_bank_deg``. It leaves with a reason: ``gain`` (the planned gain,
+at the pass of the next leg's course nearest to it), ``ceiling`` (``[planner] ceiling_m``), ``weak`` (the
+filtered climb below ``weak_climb_mps`` for ``weak_time_s`` after ``settle_s``), ``not_found`` (search timed out,
+left at once) or ``time`` (``max_time_s``).
 """
 from __future__ import annotations
 
@@ -11,25 +20,34 @@ import cmath
 import math
 from dataclasses import dataclass
 
-from planner.flight_mechanics import circling_radius
-from sim.guidance import circle_geometry
-from sim.params import ThermalGains
+from planner.flight_mechanics import thermalling_radius
+from sim.centring import ThermalEKF, ThermalEstimate
+from sim.params import CentringGains, ThermalGains
+from sim.sensors import Reading
 
 EXIT_COURSE_DEG = 10.0          # a weak or timed-out climb is left within this of the next leg's course
 GAIN_WINDOW_DEG = 60.0          # a climb with its gain is left within this of it (a small turn onto the leg)
+SEARCH_AFTER_CIRCLES = 1.5      # circles flown around the forecast centre before searching
+CEILING_MARGIN_M = 5.0          # a climb is left this far below the ceiling
 
 
 @dataclass
 class ThermalVisit:
-    """One thermal as flown: planned gain, entry and exit (time, height) and why it was left."""
+    """One thermal as flown: planned gain, entry and exit (time, height), why it was left, and what the glider
+    found there (when, after how long a search, and its final estimate)."""
 
     id: str
     planned_gain_m: float
     entry_t: float
     entry_height_m: float
+    forecast_centre: complex = complex(math.nan, math.nan)     # at the entry height
     exit_t: float = math.nan
     exit_height_m: float = math.nan
     reason: str = ""
+    found_t: float = math.nan
+    found_height_m: float = math.nan
+    search_time_s: float = 0.0
+    estimate: ThermalEstimate | None = None
 
     @property
     def achieved_gain_m(self) -> float:
@@ -39,51 +57,86 @@ class ThermalVisit:
     def time_s(self) -> float:
         return self.exit_t - self.entry_t
 
+    @property
+    def found(self) -> bool:
+        return math.isfinite(self.found_t)
 
-class ClimbMonitor:
-    """Decides when to leave a thermal: planned gain reached, or the filtered climb stayed weak too long."""
+    @property
+    def climb_mps(self) -> float:
+        """Mean climb from finding the thermal to leaving it (NaN if never found)."""
+        span = self.exit_t - self.found_t
+        return (self.exit_height_m - self.found_height_m) / span if self.found and span > 0 else math.nan
 
-    def __init__(self, gains: ThermalGains, entry_height: float, planned_gain: float, t_entry: float):
-        self.gains, self.entry_height, self.planned_gain, self.t_entry = gains, entry_height, planned_gain, t_entry
-        self.climb, self.weak_since = 0.0, None
 
-    def step(self, t: float, height: float, climb: float, dt: float) -> str | None:
-        """None to keep circling, else why to leave: 'gain', 'weak' or 'time'."""
-        self.climb += (climb - self.climb) * dt / self.gains.climb_filter_s
-        if height - self.entry_height >= self.planned_gain:
-            return "gain"
-        if t - self.t_entry >= self.gains.max_time_s:
-            return "time"
-        if t - self.t_entry < self.gains.settle_s:
-            return None
-        if self.climb >= self.gains.weak_climb_mps:
-            self.weak_since = None
-            return None
-        self.weak_since = t if self.weak_since is None else self.weak_since
-        return "weak" if t - self.weak_since >= self.gains.weak_time_s else None
+@dataclass(frozen=True)
+class ThermalForecast:
+    """What the autopilot knows of a thermal before it gets there: the forecast's centre at a height, its rise
+    rate (how steeply the column leans) and its peak updraft at the entry height."""
+
+    centre_at: object             # height -> complex
+    rise_rate_mps: float
+    strength_mps: float
 
 
 class Circling:
-    """One thermal visit in progress: the circle to fly, the climb monitor, and the exit on course."""
+    """One thermal visit in progress: the circle to fly, the search, the estimate and the exit."""
 
-    def __init__(self, gains: ThermalGains, visit: ThermalVisit, airspeed_mps: float, exit_tangent: complex,
-                 wind_speed_mps: float = 0.0, nearest_pass: bool = True):
-        """The circle is fixed to the ground around the thermal's centre; in a wind its radius is the one the
-        circling bank holds at the largest ground speed, airspeed + wind (else the glider is blown off it on
-        its downwind side and out of the core); the planner predicts the climb on the same radius."""
-        self.gains, self.visit = gains, visit
-        self.radius = circling_radius(airspeed_mps + wind_speed_mps, gains.bank_deg)
+    def __init__(self, gains: ThermalGains, centring: CentringGains, visit: ThermalVisit, forecast: ThermalForecast,
+                 airspeed_mps: float, exit_tangent: complex, wind: complex, ceiling_m: float = math.inf,
+                 nearest_pass: bool = True):
+        self.gains, self.centring, self.visit, self.forecast = gains, centring, visit, forecast
+        self.airspeed, self.exit_tangent, self.wind = airspeed_mps, exit_tangent, wind
+        self.ceiling_m, self.nearest_pass = ceiling_m, nearest_pass
+        self.radius = thermalling_radius(airspeed_mps, abs(wind), gains.bank_deg, centring.max_bank_deg)
         self.one_circle_s = 2 * math.pi * self.radius / airspeed_mps
-        self.exit_tangent = exit_tangent
-        self.monitor = ClimbMonitor(gains, visit.entry_height_m, visit.planned_gain_m, visit.entry_t)
+        self.bank_limit_rad = math.radians(centring.max_bank_deg)
+        visit.forecast_centre = forecast.centre_at(visit.entry_height_m)
+        prior = ThermalEstimate(max(forecast.strength_mps, centring.found_netto_mps), centring.initial_radius_m,
+                                visit.forecast_centre)
+        self.ekf = ThermalEKF(centring, prior)
+        self.netto = 0.0                   # filtered netto, finds the thermal
+        self.climb = 0.0                   # filtered total-energy climb, judges it
+        self.searching_since: float | None = None
+        self.spiral_radius = self.radius
+        self.weak_since: float | None = None
         self.leaving: tuple[str, float] | None = None        # (why, since when) once the climb is done
-        self.nearest_pass = nearest_pass
+        self._last_ekf_t = visit.entry_t
 
-    def circle(self, here: complex, centre: complex) -> tuple[complex, float, float]:
-        """Tangent, curvature and cross-track of the thermalling circle around ``centre``."""
-        return circle_geometry(here, centre, self.radius)
+    # --- measuring ---------------------------------------------------------------------------------------
+    def ekf_due(self, t: float) -> bool:
+        return t - self._last_ekf_t >= 1.0 / self.centring.ekf_hz - 1e-9
 
-    def update(self, t: float, height: float, climb: float, dt: float, ground: complex) -> str | None:
+    def measure(self, reading: Reading, netto_mps: float) -> None:
+        """Fold a netto reading into the estimate; lift felt while searching starts the estimate again there."""
+        dt, self._last_ekf_t = reading.t - self._last_ekf_t, reading.t
+        self.wind = reading.wind
+        self.netto += (netto_mps - self.netto) * min(dt / self.centring.netto_filter_s, 1.0)
+        self.ekf.predict(self.drift(), dt)
+        self.ekf.update(reading.position, netto_mps)
+        if self.visit.found or self.netto < self.centring.found_netto_mps:
+            return
+        self.visit.found_t, self.visit.found_height_m = reading.t, reading.height_m
+        if self.searching_since is not None:
+            self.visit.search_time_s = reading.t - self.searching_since
+            self.searching_since = None
+            prior = ThermalEstimate(self.netto, self.centring.initial_radius_m, reading.position)
+            self.ekf = ThermalEKF(self.centring, prior, centre_sd_m=self.centring.initial_radius_m)
+
+    def drift(self) -> complex:
+        """Velocity of the thermal's centre at the glider's height: the column leans downwind by
+        wind x height / rise rate, and the glider climbs through it."""
+        return self.wind * max(self.climb, 0.0) / self.forecast.rise_rate_mps
+
+    # --- steering ----------------------------------------------------------------------------------------
+    def target(self, reading: Reading, dt: float) -> tuple[complex, float, complex]:
+        """The circle to fly now: (centre, radius, velocity of the centre)."""
+        if self.searching_since is None:
+            return self.ekf.estimate.centre, self.radius, self.drift()
+        self.spiral_radius += self.centring.search_spacing_m * self.airspeed * dt / (2 * math.pi * self.spiral_radius)
+        return self.forecast.centre_at(reading.height_m), self.spiral_radius, 0j
+
+    # --- deciding ----------------------------------------------------------------------------------------
+    def update(self, reading: Reading, dt: float) -> str | None:
         """Feed the climb; the reason to leave, or None to keep circling.
 
         The glider leaves roughly on the next leg's course: turning onto it from anywhere on the circle would
@@ -93,10 +146,14 @@ class Circling:
         the rest of the circle would add (so the achieved gain is within a third of a circle's climb of the
         planned, and unbiased) — the rule of plans that predict the climb (``nearest_pass``). Under the thesis's
         bookkeeping, which credits at least the planned gain, the climb goes on until the gain is made and is left
-        at the next pass of the course. A weak or timed-out climb is left within EXIT_COURSE_DEG of the course, or
-        after one more circle if the course never lines up."""
-        reason = self.monitor.step(t, height, climb, dt)
-        course = math.degrees(cmath.phase(ground / self.exit_tangent))      # rises through 0 as the glider turns
+        at the next pass of the course. A weak, capped or timed-out climb is left within EXIT_COURSE_DEG of the
+        course, or after one more circle if the course never lines up; a search that found nothing at once."""
+        self.climb += (reading.vario_mps - self.climb) * dt / self.gains.climb_filter_s
+        t, height = reading.t, reading.height_m
+        if self._search_over(t):
+            return "not_found"
+        reason = self._reason(t, height)
+        course = math.degrees(cmath.phase(reading.ground_velocity / self.exit_tangent))   # rises through 0 as it turns
         missing = self.visit.planned_gain_m - (height - self.visit.entry_height_m)
         if self.nearest_pass:
             if abs(course) < GAIN_WINDOW_DEG and (missing <= 0.0 or self._window_closing(course, dt, missing)):
@@ -110,8 +167,42 @@ class Circling:
         aligned = abs(course) < EXIT_COURSE_DEG
         return self.leaving[0] if aligned or t - self.leaving[1] > 1.5 * self.one_circle_s else None
 
+    def _search_over(self, t: float) -> bool:
+        """Start the search when no lift was found around the forecast centre; True once it has timed out."""
+        if self.visit.found:
+            return False
+        if self.searching_since is None:
+            if t - self.visit.entry_t >= SEARCH_AFTER_CIRCLES * self.one_circle_s:
+                self.searching_since = t
+            return False
+        self.visit.search_time_s = t - self.searching_since
+        return (self.spiral_radius > self.centring.search_radius_m
+                or self.visit.search_time_s >= self.centring.search_time_s)
+
+    def _reason(self, t: float, height: float) -> str | None:
+        """Why the climb is done, if it is: 'gain', 'ceiling', 'time' or 'weak'."""
+        if height - self.visit.entry_height_m >= self.visit.planned_gain_m:
+            return "gain"
+        if height >= self.ceiling_m - CEILING_MARGIN_M:
+            return "ceiling"
+        if t - self.visit.entry_t >= self.gains.max_time_s:
+            return "time"
+        if not self.visit.found or t - self.visit.found_t < self.gains.settle_s:
+            return None
+        if self.climb >= self.gains.weak_climb_mps:
+            self.weak_since = None
+            return None
+        self.weak_since = t if self.weak_since is None else self.weak_since
+        return "weak" if t - self.weak_since >= self.gains.weak_time_s else None
+
     def _window_closing(self, course_deg: float, dt: float, missing: float) -> bool:
         """At the window's last step, is the gain still missing at most half the climb until the next window?"""
         turn_deg = 360.0 * dt / self.one_circle_s
         until_next = (1.0 - 2.0 * GAIN_WINDOW_DEG / 360.0) * self.one_circle_s
-        return course_deg > GAIN_WINDOW_DEG - 2.0 * turn_deg and missing <= max(self.monitor.climb, 0.0) * until_next / 2
+        return course_deg > GAIN_WINDOW_DEG - 2.0 * turn_deg and missing <= max(self.climb, 0.0) * until_next / 2
+
+    def finish(self, t: float, height: float, reason: str) -> ThermalVisit:
+        v = self.visit
+        v.exit_t, v.exit_height_m, v.reason = t, height, reason
+        v.estimate = self.ekf.estimate if v.found else None
+        return v

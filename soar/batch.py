@@ -35,6 +35,11 @@ MAX_RUNS = 10_000           # runs per sweep (samples x scenarios x aircraft x m
 RETRIED_OUTCOMES = {"error"}
 VARY_KEYS = {"thermal_strength_scale", "thermal_jitter_m", "interest_point_jitter_m", "wind_speed_mps",
              "wind_from_deg", "start_height_offset_m"}
+#: Variations of the actual air only (the forecast, which the planner sees, stays the base scenario's): each draws
+#: the air the flight meets, written into the derived scenario's ``actual`` tables.
+ACTUAL_AIR_KEYS = {"thermal_position_error_m", "thermal_strength_error", "thermal_missing_probability",
+                   "wind_error_mps", "wind_direction_error_deg"}
+VARY_KEYS |= ACTUAL_AIR_KEYS
 
 
 @dataclass(frozen=True)
@@ -44,6 +49,7 @@ class Task:
     variation: dict
     record: str                  # none | mcap | all
     folder: str
+    seed: int = 0                # the sensors' noise (soar fly --seed reproduces the run)
 
 
 # --- sweep file ------------------------------------------------------------------------------------------
@@ -159,7 +165,29 @@ def derive(base: dict, values: dict, rng: np.random.Generator, aircraft: str | N
         offset = values.get("start_height_offset_m", 0.0)
         if "altitude_m" in g:
             g["altitude_m"] = g["altitude_m"] + offset
+    _actual_air(doc, values, rng)
     return doc
+
+
+def _actual_air(doc: dict, values: dict, rng: np.random.Generator) -> None:
+    """Draw the air the flight meets from the forecast: every thermal moved by the position error in a random
+    direction, its strength scaled by the strength error, gone with the missing probability; the wind's speed
+    and direction off by their errors. Written as ``actual`` tables, so the derived scenario records it."""
+    if not ACTUAL_AIR_KEYS & set(values):
+        return
+    for t in doc.get("thermal", []):
+        if rng.uniform() < values.get("thermal_missing_probability", 0.0):
+            t["actual"] = {"exists": False}
+            continue
+        angle, distance = rng.uniform(0.0, 2 * math.pi), values.get("thermal_position_error_m", 0.0)
+        key, default, _, _ = THERMAL_DEFAULTS[t.get("model", "allen")]
+        t["actual"] = {"offset_m": [distance * math.cos(angle), distance * math.sin(angle)],
+                       key: t.get(key, default) * max(values.get("thermal_strength_error", 1.0), 0.05)}
+    env = dict(doc.get("environment", {}))
+    wind = dict(env.get("wind", {"from_deg": 0.0, "speed_mps": 0.0}))
+    env["actual"] = {"wind": {"speed_mps": max(wind["speed_mps"] + values.get("wind_error_mps", 0.0), 0.0),
+                              "from_deg": (wind["from_deg"] + values.get("wind_direction_error_deg", 0.0)) % 360.0}}
+    doc["environment"] = env
 
 
 def _jitter(at: list, distance: float, rng: np.random.Generator) -> list:
@@ -187,7 +215,8 @@ def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
                     folder.mkdir(parents=True, exist_ok=True)
                     path = folder / "scenario.toml"
                     path.write_text(tomli_w.dumps(derive(base, values, rng, aircraft, run_id, model)), encoding="utf-8")
-                    out_tasks.append(Task(run_id, str(path), values, record, str(folder)))
+                    seed = int(np.random.SeedSequence([sweep["seed"], sample]).generate_state(1)[0])
+                    out_tasks.append(Task(run_id, str(path), values, record, str(folder), seed))
     return out_tasks
 
 
@@ -195,7 +224,7 @@ def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
 def run_task(task: Task) -> list[dict]:
     """Plan and fly one derived scenario; its summary rows (one per glider), or one row with the error."""
     started = time.perf_counter()
-    base = {"run_id": task.run_id, **{f"vary_{k}": v for k, v in task.variation.items()}}
+    base = {"run_id": task.run_id, "seed": task.seed, **{f"vary_{k}": v for k, v in task.variation.items()}}
     try:
         summary = _fly(task)
     except Exception as exc:                          # a failed run is a row, never the end of the batch
@@ -216,6 +245,8 @@ def run_task(task: Task) -> list[dict]:
                      "energy_model": g["energy_model"],
                      "predicted_arrival_height_m": g["predicted_arrival_height_m"],
                      "interest_points_reached": len(g["interest_points_reached"]),
+                     "thermals_visited": len(g["thermals"]), "thermals_found": sum(t["found"] for t in g["thermals"]),
+                     "search_time_s": sum(t["search_time_s"] for t in g["thermals"]),
                      "interest_points_planned": len(g["interest_points_reached"]) + len(g["interest_points_missed"]),
                      "cross_track_rms_m": g["cross_track_rms_m"], "cross_track_max_m": g["cross_track_max_m"],
                      "wall_time_s": g["wall_time_s"], "detail": g["outcome_detail"]})
@@ -225,7 +256,7 @@ def run_task(task: Task) -> list[dict]:
 def _fly(task: Task) -> dict:
     from soar.mission import run_mission
 
-    return run_mission(task.scenario_path, task.folder, 0, record=task.record, overwrite=True).summary
+    return run_mission(task.scenario_path, task.folder, task.seed, record=task.record, overwrite=True).summary
 
 
 # --- results ---------------------------------------------------------------------------------------------

@@ -239,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly = commands.add_parser("fly", help="plan (or take --plan) and fly every glider in JSBSim")
     fly.add_argument("scenario")
     fly.add_argument("-o", "--output", help="output folder (default out/<scenario>)")
-    fly.add_argument("--seed", type=int, default=0, help="recorded with the run (the flight is deterministic)")
+    fly.add_argument("--seed", type=int, default=0, help="seeds the sensors' noise (the same seed gives the same flight)")
     fly.add_argument("--plan", help="fly this plan.json instead of planning")
     fly.add_argument("--overwrite", action="store_true",
                      help="replace an earlier run in the output folder (without it, such a folder is refused)")

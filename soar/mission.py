@@ -71,7 +71,7 @@ def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, pl
     check_flyable(scenario.aircraft)
     plan = read_plan(plan_path, scenario) if plan_path else planner.plan(scenario)
     require_flyable(plan)
-    air = ThermalField.of(scenario)
+    air = ThermalField.actual(scenario)                   # the physics' air; the planner and autopilot see the forecast
     folder = Path(folder)
     prepare_folder(folder, overwrite)
     write_plan(plan, folder / "plan.json")
@@ -79,7 +79,7 @@ def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, pl
     try:
         open_recorders(folder, scenario, plan, seed, _self_describing(scenario_path, folder), air, record, live,
                        opened=recorders)
-        flights = fly_plan(scenario, plan, air, recorders=tuple(recorders))
+        flights = fly_plan(scenario, plan, air, recorders=tuple(recorders), seed=seed)
     finally:
         close_all(recorders)
     summary = mission_summary(scenario, plan, flights, seed)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import html
 import json
+import math
 import re
 from pathlib import Path
 
@@ -262,6 +263,38 @@ ARRIVAL_COLUMNS = [("id", "glider", "{}"), ("start", "start m", "{:.1f}"), ("pre
                    ("model", "plan's energy model", "{}")]
 
 
+AIR_COLUMNS = [("glider", "glider", "{}"), ("id", "thermal", "{}"), ("forecast", "forecast strength", "{}"),
+               ("actual", "actual strength", "{}"), ("offset_m", "actual centre from forecast m", "{:.0f}"),
+               ("found", "found", "{}"), ("search_time_s", "search s", "{:.0f}"), ("climb_mps", "climb m/s", "{:.2f}"),
+               ("estimated_centre_error_m", "estimate's centre error m", "{:.1f}"),
+               ("estimated_strength_mps", "estimated W m/s", "{:.2f}"), ("estimated_radius_m", "estimated R m", "{:.0f}"),
+               ("planned_gain_m", "planned gain m", "{:.0f}"), ("achieved_gain_m", "achieved gain m", "{:.0f}"),
+               ("left_because", "left because", "{}")]
+AIR_NOTE = ("Each thermal visit: the forecast the planner and the autopilot had, the air the flight met (the actual "
+            "centre at the exit height), what the glider found (its EKF's final estimate of the Gaussian peak W and "
+            "radius R, and how far its centre was from the actual one), the search, the climb and why it left.")
+
+
+def _strength(thermal) -> str:
+    unit = "w*" if thermal.model == "allen" else "peak"
+    return f"{unit} {thermal.strength_mps:.2f} m/s"
+
+
+def _air_rows(scenario: Scenario, summary: dict) -> list[dict]:
+    """One row per thermal visit: forecast against actual against estimated (see AIR_NOTE)."""
+    forecast, actual = {t.id: t for t in scenario.thermals}, scenario.actual_air
+    rows = []
+    for g in summary["gliders"]:
+        for t in g["thermals"]:
+            real = actual.thermal(t["id"])
+            offset = (math.dist(t["forecast_centre"], t["actual_centre"])
+                      if t.get("forecast_centre") and t.get("actual_centre") else None)
+            rows.append({**t, "glider": g["id"], "forecast": _strength(forecast[t["id"]]),
+                         "actual": _strength(real) if real else "none", "offset_m": offset,
+                         "found": "yes" if t.get("found") else "no"})
+    return rows
+
+
 def _cells(row: dict, columns) -> list[str]:
     return [fmt.format(row[key]) if row.get(key) is not None else "-" for key, _, fmt in columns]
 
@@ -359,7 +392,7 @@ def _full_report(folder: Path, scenario_path, problems: list[str]) -> tuple[str,
     summary = _read_summary(folder / "summary.json")
     scenario_file = Path(scenario_path) if scenario_path else _attached_scenario(folder)
     scenario = load_scenario(scenario_file)
-    air = ThermalField.of(scenario)
+    air = ThermalField.actual(scenario)          # the air the flight met
     tracks, complete = read_states_checked(folder / "flight.mcap")
     if not complete:
         problems.append("flight.mcap: INCOMPLETE (no summary/footer): the flown states are those before the tear")
@@ -438,7 +471,7 @@ def _partial_report(folder: Path, scenario_path, problems: list[str]) -> tuple[s
             "planned_m": route.arc_length_m if route else None})
     pictures = {}
     if scenario and plan and plan.routes:
-        air = _attempt(problems, "thermal field", lambda: ThermalField.of(scenario))
+        air = _attempt(problems, "thermal field", lambda: ThermalField.actual(scenario))
         if air is not None and tracks:
             data = _attempt(problems, "map picture", lambda: map_picture(scenario, plan, tracks, air, set()))
             if data:
@@ -511,7 +544,8 @@ CRUISE_NOTE = ("Cruise losses against the still-air models: air-relative (the fl
 
 def _markdown(scenario: Scenario, summary: dict, sections: list[dict]) -> str:
     out = [f"# Energy report: {scenario.name}", "", _intro(scenario, summary), "", "## Arrival heights", "",
-           _md_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS), "", "![map](report_map.png)", "",
+           _md_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS), "", *_md_air(scenario, summary),
+           "![map](report_map.png)", "",
            "## Cruise loss by model", "", CRUISE_NOTE, "", _md_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), ""]
     for g, s in zip(summary["gliders"], sections):
         out += [f"## Glider {g['id']}", "", f"**Verdict:** {s['verdict']}.", "",
@@ -528,8 +562,19 @@ def _markdown(scenario: Scenario, summary: dict, sections: list[dict]) -> str:
     return "\n".join(out)
 
 
+def _md_air(scenario: Scenario, summary: dict) -> list[str]:
+    rows = _air_rows(scenario, summary)
+    return ["## Thermals: forecast, actual and found", "", AIR_NOTE, "", _md_table(rows, AIR_COLUMNS), ""] if rows else []
+
+
 def _reference(section: dict) -> str:
     return "plan's predicted arrival" if section["heights"] else "thesis prediction"
+
+
+def _html_air(scenario: Scenario, summary: dict) -> list[str]:
+    rows = _air_rows(scenario, summary)
+    return ["<h3>Thermals: forecast, actual and found</h3>", f"<p>{html.escape(AIR_NOTE)}</p>",
+            _html_table(rows, AIR_COLUMNS)] if rows else []
 
 
 def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dict) -> str:
@@ -549,6 +594,7 @@ def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dic
     parts = [f'<p class="intro">{html.escape(_intro(scenario, summary))}</p>', "<h2>Summary</h2>",
              '<div class="cards">' + "".join(card(g, s) for g, s in zip(summary["gliders"], sections)) + "</div>",
              "<h3>Arrival heights</h3>", _html_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS),
+             *_html_air(scenario, summary),
              "<h2>Map and height profiles</h2>", '<div class="figs">' + "".join(figures) + "</div>",
              "<h2>Cruise loss by model</h2>", f"<p>{html.escape(CRUISE_NOTE)}</p>",
              _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS)]

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.air import ThermalField
 from planner.aircraft import load_polar
 from planner.energy import PlanEnergyModel, TurnAwareModel
 from planner.plans import GliderVisits, Plan, finite_or_null
@@ -16,6 +17,9 @@ from planner.scenario import Scenario
 from sim.flight import GliderFlight
 from sim.modes import Mode
 from sim.records import cruise_steps, height_budget
+from sim.thermalling import ThermalVisit
+
+SETTLE_S = 10.0       # the airspeed error is judged this long after each change of leg or mode (a new target speed)
 
 
 def percent_error(predicted: float, flown: float) -> float:
@@ -29,8 +33,36 @@ def cruise_energy(records: dict) -> dict:
     return {"flown_cruise_loss_m": flown, "lift_en_route_m": lift, "air_relative_cruise_loss_m": flown + lift}
 
 
-def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits, flight: GliderFlight) -> dict:
+def settled(records: dict, seconds: float = SETTLE_S) -> np.ndarray:
+    """Mask of the records at least ``seconds`` after the last change of leg or mode."""
+    t = records["t"]
+    changed = np.flatnonzero((np.diff(records["leg"]) != 0) | (np.diff(records["mode"]) != 0)) + 1
+    latest = np.zeros(len(t), dtype=int)
+    latest[changed] = changed
+    return t - t[np.maximum.accumulate(latest)] >= seconds
+
+
+def thermal_summary(visit: ThermalVisit, actual: ThermalField) -> dict:
+    """One thermal visit: planned against achieved, what was found (and after how long a search), and the EKF's
+    final estimate against the actual air at the exit height (scored after the flight: the flight never reads it)."""
+    real = actual.centre_at(visit.id, visit.exit_height_m) if actual.has(visit.id) else None
+    estimate = visit.estimate
+    error = abs(estimate.centre - real) if estimate is not None and real is not None else None
+    point = (lambda z: [z.real, z.imag] if z is not None else None)
+    return {"id": visit.id, "planned_gain_m": visit.planned_gain_m, "achieved_gain_m": visit.achieved_gain_m,
+            "time_s": visit.time_s, "entry_height_m": visit.entry_height_m, "exit_height_m": visit.exit_height_m,
+            "found": visit.found, "search_time_s": visit.search_time_s, "climb_mps": visit.climb_mps,
+            "left_because": visit.reason, "forecast_centre": point(visit.forecast_centre),
+            "actual_centre": point(real), "estimated_centre": point(estimate.centre if estimate else None),
+            "estimated_centre_error_m": error,
+            "estimated_strength_mps": estimate.strength_mps if estimate else None,
+            "estimated_radius_m": estimate.radius_m if estimate else None}
+
+
+def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits, flight: GliderFlight,
+                   actual: ThermalField | None = None) -> dict:
     r = flight.records
+    actual = actual if actual is not None else ThermalField.actual(scenario)
     plan_model = PlanEnergyModel(scenario, route)
     turn_aware = TurnAwareModel(load_polar(scenario.aircraft), scenario.planner.cruise_speed_mps)
     turn_aware_cruise = sum(turn_aware.leg_loss(leg.curve) for leg in route.legs)
@@ -63,15 +95,12 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
         "interest_points_reached": [i for i in planned_ips if i in reached],
         "interest_points_missed": [i for i in planned_ips if i not in reached],
         "interest_point_closest_m": {ip: d for ip, (d, _) in sorted(flight.ip_closest.items())},
-        "thermals": [{"id": v.id, "planned_gain_m": v.planned_gain_m, "achieved_gain_m": v.achieved_gain_m,
-                      "time_s": v.time_s, "entry_height_m": v.entry_height_m, "exit_height_m": v.exit_height_m,
-                      "climb_mps": v.achieved_gain_m / v.time_s if v.time_s > 0 else 0.0, "left_because": v.reason}
-                     for v in flight.thermals],
+        "thermals": [thermal_summary(v, actual) for v in flight.thermals],
         "cross_track_rms_m": float(np.sqrt(np.mean(cross ** 2))) if len(cross) else 0.0,
         "cross_track_max_m": float(np.max(np.abs(cross))) if len(cross) else 0.0,
         "rejoin_max_m": flight.rejoin_max_m,
-        "airspeed_error_max_mps": float(np.max(np.abs(r["airspeed_mps"] - planned_airspeed)[cruise]))
-        if cruise.any() else 0.0,
+        "airspeed_error_max_mps": float(np.max(np.abs(r["airspeed_mps"] - planned_airspeed)[cruise & settled(r)]))
+        if (cruise & settled(r)).any() else 0.0,
         "sideslip_max_deg": float(np.degrees(np.max(np.abs(r["sideslip_rad"])))) if len(r["t"]) else 0.0,
         "sim_time_s": float(r["t"][-1]) if len(r["t"]) else 0.0,
         "wall_time_s": flight.wall_time_s,
@@ -79,12 +108,13 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
 
 
 def mission_summary(scenario: Scenario, plan: Plan, flights: list[GliderFlight], seed: int) -> dict:
+    actual = ThermalField.actual(scenario)
     return {
         "scenario": scenario.name,
         "seed": seed,
         "aircraft": scenario.aircraft,
         "versions": {p: version(p) for p in ("coopsoar", "jsbsim", "numpy")},
-        "gliders": [glider_summary(scenario, route, plan.visits.glider(route.id), f)
+        "gliders": [glider_summary(scenario, route, plan.visits.glider(route.id), f, actual)
                     for route, f in zip(plan.routes.gliders, flights)],
     }
 

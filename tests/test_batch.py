@@ -33,6 +33,7 @@ def test_pool_runs_every_sample_and_writes_the_report(pool_rows):
     assert len(rows) == 4 and len({r["run_id"] for r in rows}) == 4
     assert all(r["outcome"] == "goal" and r["error"] == "" for r in rows)
     assert all(0.8 <= r["vary_thermal_strength_scale"] <= 1.2 for r in rows)
+    assert len({r["seed"] for r in rows}) == 4 and all(r["thermals_found"] == r["thermals_visited"] == 1 for r in rows)
     report = (out / "batch-report.md").read_text()
     assert "runs with every glider at its goal | 4 (100 %)" in report
     assert all(f"]({r['run_id']}/)" in report for r in rows)
@@ -48,7 +49,9 @@ def test_dask_local_cluster_gives_identical_rows(pool_rows, tmp_path):
 def test_derived_scenario_reproduces_its_run(pool_rows, tmp_path):
     out, rows = pool_rows
     row = rows[1]
-    assert main(["fly", str(out / row["run_id"] / "scenario.toml"), "-o", str(tmp_path), "--rerun", "off"]) == 0
+    derived = out / row["run_id"] / "scenario.toml"
+    assert "[thermal.actual]" in derived.read_text()             # the actual air drawn for the run
+    assert main(["fly", str(derived), "-o", str(tmp_path), "--rerun", "off", "--seed", str(row["seed"])]) == 0
     glider = json.loads((tmp_path / "summary.json").read_text())["gliders"][0]
     assert glider["flown_height_loss_m"] == row["flown_loss_m"]
     assert glider["final_height_m"] == row["arrival_height_m"]

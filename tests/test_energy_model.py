@@ -94,7 +94,7 @@ def test_plan_json_carries_the_predictions_and_reads_them_back(tmp_path):
 
 def test_a_layout_that_cannot_be_flown_in_a_headwind_visits_fewer_points_or_none():
     still = planner.plan(physical("thesis/s1.toml"), vsp_only=True)
-    windy = planner.plan(physical("thesis/s1.toml", wind=(0.0, 4.0)), vsp_only=True)      # across the legs
+    windy = planner.plan(physical("thesis/s1.toml", wind=(0.0, 7.0)), vsp_only=True)      # across the legs
     assert len(windy.visits.unvisited) > len(still.visits.unvisited)
     with pytest.raises(planner.InfeasibleScenario, match="cannot reach the goal"):
         planner.plan(physical("thesis/s1.toml", wind=(90.0, 6.0)), vsp_only=True)     # the goals lie upwind

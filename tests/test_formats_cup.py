@@ -180,7 +180,9 @@ def test_a_scenario_named_from_cup_flies_like_the_one_in_metres(tmp_path, tmp_pa
         assert (a["id"], a["outcome"], a["interest_points_reached"]) == (b["id"], b["outcome"],
                                                                           b["interest_points_reached"])
         assert b["planned_arc_m"] == pytest.approx(a["planned_arc_m"], abs=8 * CUP_ROUNDING_M)
-        assert b["final_height_m"] == pytest.approx(a["final_height_m"], abs=3.0)
+        # the same noise on a route a few decimetres off: a thermal may be left one window pass apart (a third of a
+        # circle's climb, ~6 m)
+        assert b["final_height_m"] == pytest.approx(a["final_height_m"], abs=8.0)
         assert [t["id"] for t in b["thermals"]] == [t["id"] for t in a["thermals"]]
 
 

@@ -115,6 +115,24 @@ class RerunRecorder:
         except Exception:                 # a slow sink: the rows are still queued, and the final flush waits
             pass
 
+    def _send_estimates(self, glider: str, a: np.ndarray) -> None:
+        """While thermalling: the EKF's estimate (centre, radius, strength) and the actual centre at the glider's
+        height, as points in the 3D view and as plots, so a reviewer can watch the filter converge."""
+        c = COLUMN
+        rows = a[np.isfinite(a[:, c["estimate_x"]])]
+        if not len(rows):
+            return
+        t = rr.TimeColumn("sim_time", duration=rows[:, c["t"]])
+        for name, x, y, colour in (("estimate", "estimate_x", "estimate_y", [250, 200, 0]),
+                                   ("actual", "actual_x", "actual_y", [250, 60, 200])):
+            xyz = rows[:, [c[x], c[y], c["height_m"]]]
+            points = rr.Points3D.columns(positions=xyz, colors=[colour] * len(xyz), radii=[3.0] * len(xyz))
+            self.rec.send_columns(f"/world/thermal_{name}/{glider}", indexes=[t], columns=[*points])
+        error = np.hypot(rows[:, c["estimate_x"]] - rows[:, c["actual_x"]], rows[:, c["estimate_y"]] - rows[:, c["actual_y"]])
+        for name, values in (("estimate_centre_error", error), ("estimate_radius", rows[:, c["estimate_radius_m"]]),
+                             ("estimate_strength", rows[:, c["estimate_strength_mps"]])):
+            self.rec.send_columns(f"/plots/{name}/{glider}", indexes=[t], columns=rr.Scalars.columns(scalars=values))
+
     def event(self, glider: str, event: dict) -> None:
         self.events.append((event["t"], f"{glider} {event['type']}: {event_text(event)}"))
 
@@ -135,6 +153,7 @@ class RerunRecorder:
                 self.rec.send_columns(f"/plots/{name}/{glider}", indexes=[t], columns=rr.Scalars.columns(scalars=values))
             self.rec.send_columns(f"/world/gliders/{glider}", indexes=[t], columns=rr.Transform3D.columns(
                 translation=a[:, [c["x"], c["y"], c["height_m"]]]))
+            self._send_estimates(glider, a)
         if self.events:
             times, texts = zip(*sorted(self.events))
             self.rec.send_columns("/events", indexes=[rr.TimeColumn("sim_time", duration=list(times))],
