@@ -13,11 +13,14 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
+import numpy as np
+
 from planner.air import ThermalField
 from planner.aircraft import load_polar
 from planner.energy import planned_gain, start_height_m
 from planner.glide import GlidePolar
 from planner.plans import Plan
+from planner.prediction import height_profile
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
 from sim.control import InnerLoops
@@ -27,6 +30,16 @@ from sim.jsbsim_io import Airframe, InitialState, State
 from sim.modes import Mode, ModeMachine
 from sim.params import AircraftParams, load_params
 from sim.records import FlightRecord, to_columns
+from sim.replanning import (
+    CRUISE_LIFT_MPS,
+    SHORT_REASONS,
+    GliderNow,
+    Observation,
+    Replanner,
+    compass_deg,
+    lift_report,
+    observation_of,
+)
 from sim.route import Projection, RouteTracker
 from sim.sensors import Reading, Sensors
 from sim.thermalling import Circling, ThermalForecast, ThermalVisit
@@ -53,6 +66,8 @@ class Recorder(Protocol):
     def record(self, glider: str, record: FlightRecord) -> None: ...
 
     def event(self, glider: str, event: dict) -> None: ...
+
+    def route(self, glider: str, t: float, route: GliderRoute, version: int) -> None: ...   # a replan's new route
 
     def close(self) -> None: ...
 
@@ -86,19 +101,19 @@ class Pilot:
         self.forecast = forecast if forecast is not None else ThermalField.of(scenario)
         self.params, self.recorders = params, recorders
         self.glider = scenario.glider(route.id)
+        self.known = scenario                                  # the thermals the autopilot believes in
+        self.replanner = None                                  # set by fly_plan when the team replans
+        self.observations, self.short_climbs = [], []          # for the replanner, taken at each poll
+        self._lift: tuple[float, complex, float] | None = None     # (peak netto, where, height) of lift in cruise
+        self._cruise_netto, self._last_netto_t, self._lift_reports = 0.0, 0.0, 0
         guidance_dt = config.dt * max(1, int(round(1.0 / (config.guidance_hz * config.dt))))
         self.sensors = Sensors(params.sensors, GlidePolar(load_polar(scenario.aircraft)), seed,
                                scenario.gliders.index(self.glider), guidance_dt)
         self.reading: Reading | None = None
-        self.tracker = RouteTracker(route)
-        self.legs = route.legs
-        self.thermal_ids = {t.id for t in scenario.thermals}
         self.ip_position = {p.id: complex(*p.at) for p in scenario.interest_points}
         self.speed = scenario.planner.cruise_speed_mps          # circling; each leg has its planned airspeed
-        self.leg_airspeeds = [leg.airspeed_mps or self.speed for leg in route.legs]
-        self.planned_gains = {t.id: planned_gain(scenario, t.id) for t in scenario.thermals}
-        if route.prediction is not None:                        # the physical model says what each climb gives
-            self.planned_gains |= {t.id: t.gain_m for t in route.prediction.thermals}
+        self.plan_version = 0
+        self._take_route(route, scenario, self.forecast)
         self.bank_limit = math.radians(scenario.planner.bank_limit_deg)
         self.result = GliderFlight(self.glider.id)
         self.modes = ModeMachine()
@@ -124,9 +139,99 @@ class Pilot:
         self.loops = InnerLoops(self.params.inner, trim.elevator, self.airframe.state().pitch_rad)
         self.result.start_height_m = height
 
+    def _take_route(self, route: GliderRoute, known: Scenario, field: ThermalField) -> None:
+        """Follow ``route`` from its start, knowing the thermals of ``known`` (the forecast, or a replan's map)
+        and their ``field``."""
+        self.known, self.forecast, self.tracker, self.legs = known, field, RouteTracker(route), route.legs
+        self.thermal_ids = {t.id for t in known.thermals}
+        self.leg_airspeeds = [leg.airspeed_mps or self.speed for leg in route.legs]
+        self.planned_gains = {t.id: planned_gain(known, t.id) for t in known.thermals}
+        if route.prediction is not None:                        # the physical model says what each climb gives
+            self.planned_gains |= {t.id: t.gain_m for t in route.prediction.thermals}
+        self.leg, self.t_leg, self._profile = 0, 0.0, None
+
+    # --- what the replanner asks (sim.replanning) --------------------------------------------------------
+    @property
+    def flying(self) -> bool:
+        return not self.result.detail
+
+    @property
+    def gliding(self) -> bool:
+        """Flying and not circling: a glider that can take a new route now."""
+        return self.flying and self.mode is not Mode.THERMAL and self.reading is not None
+
+    def take_observations(self) -> list[Observation]:
+        taken, self.observations = self.observations, []
+        return taken
+
+    def take_short_climbs(self) -> list[ThermalVisit]:
+        taken, self.short_climbs = self.short_climbs, []
+        return taken
+
+    def now(self) -> GliderNow:
+        """Where the autopilot believes it is: GPS position and course, altimeter height."""
+        r = self.reading
+        return GliderNow(self.id, r.position, compass_deg(r.ground_velocity), r.height_m, r.wind)
+
+    def passed_points(self) -> set[str]:
+        return {ip for ip, (d, _) in self.result.ip_closest.items() if d <= self.config.ip_tolerance_m}
+
+    def remaining_points(self) -> set[str]:
+        """The interest points still ahead on the route (the current leg's end included)."""
+        return {leg.end_id for leg in self.legs[self.leg:] if leg.end_id in self.ip_position} - self.passed_points()
+
+    def remaining_sequence(self) -> tuple[str, ...]:
+        return tuple(leg.end_id for leg in self.legs[self.leg:])
+
+    def predicted_arrival_m(self) -> float | None:
+        """The plan's predicted arrival height, moved by how far the glider is now above or below the height the
+        plan predicted at its progress point (None without a physical prediction or while off the route)."""
+        route = self.tracker.route
+        if route.prediction is None or self.projection is None or self.mode is not Mode.CRUISE:
+            return None
+        if self._profile is None:
+            self._profile = height_profile(self.known, route)
+        planned_here = float(np.interp(self.projection.s, *self._profile))
+        return route.prediction.arrival_height_m + self.reading.height_m - planned_here
+
+    def follow(self, route: GliderRoute, known: Scenario, version: int) -> None:
+        """Switch to a new route, which starts where the glider is, on its course (replan ``version``)."""
+        self.plan_version = version
+        self._take_route(route, known, ThermalField.of(known))
+        for recorder in self.recorders:
+            recorder.route(self.id, self.reading.t, route, version)
+        if self.mode is Mode.CRUISE:
+            self.modes.go(Mode.REJOIN)                          # a cold projection onto the new route
+
+    def event(self, event: dict) -> None:
+        self._event(event)
+
+    def _feel_for_lift(self, reading: Reading) -> None:
+        """In cruise, lift the map does not know (filtered netto above CRUISE_LIFT_MPS) is reported once the
+        glider is through it, at the point of its strongest netto."""
+        if reading.t - self._last_netto_t < 0.1 - 1e-9:
+            return
+        dt, self._last_netto_t = reading.t - self._last_netto_t, reading.t
+        netto = self.sensors.netto_since_last(reading.bank_rad)
+        self._cruise_netto += (netto - self._cruise_netto) * min(dt / self.params.centring.netto_filter_s, 1.0)
+        if self._cruise_netto >= CRUISE_LIFT_MPS:
+            if self._lift is None or self._cruise_netto > self._lift[0]:
+                self._lift = (self._cruise_netto, reading.position, reading.height_m)
+        elif self._lift is not None:
+            peak, at, height = self._lift
+            self._lift = None
+            if not self.replanner.knows_lift_near(self.id, at, reading.t):
+                self._lift_reports += 1
+                self.observations.append(lift_report(self.id, self._lift_reports, reading.t, at, height, peak,
+                                                     reading.wind, self.known))
+
     @property
     def mode(self) -> Mode:
         return self.modes.mode
+
+    @property
+    def id(self) -> str:
+        return self.glider.id
 
     # --- one step ------------------------------------------------------------------------------------
     def step(self) -> bool:
@@ -158,6 +263,8 @@ class Pilot:
         if self.mode is Mode.THERMAL:
             return self._thermal_guidance(reading), None
         here, ground = reading.position, reading.ground_velocity
+        if self.replanner is not None:
+            self._feel_for_lift(reading)
         previous = self.leg
         cold = self.mode is Mode.REJOIN and self.t_leg == 0
         projection = self.tracker.project(here, self.leg, self.t_leg, cold=cold)
@@ -194,22 +301,28 @@ class Pilot:
         visit = ThermalVisit(thermal_id, self.planned_gains[thermal_id], state.t, state.height_m)
         leg_out = self.legs[self.leg]                          # the projection has already moved on to it
         exit_tangent = self.tracker.project(leg_out.curve.p0, self.leg, 0.0).tangent
-        self.sensors.netto_since_last(state.bank_rad)          # the netto average starts here
+        self.sensors.restart_netto()                           # the thermal's netto average starts here
         self.circling = Circling(self.params.thermal, self.params.centring, visit, self._forecast_of(thermal_id),
                                  self.speed, exit_tangent, self.reading.wind, self.scenario.planner.ceiling_m,
                                  self.tracker.route.prediction is not None)
         self._event({"t": state.t, "type": "thermal_entered", "id": thermal_id, "height_m": state.height_m})
 
     def _forecast_of(self, thermal_id: str) -> ThermalForecast:
-        """What the forecast says of a thermal: its leaning centre, rise rate and peak at the glider's height."""
-        field, thermal = self.forecast, next(t for t in self.scenario.thermals if t.id == thermal_id)
+        """What the autopilot believes of a thermal (the forecast, or the map of the last replan): its leaning
+        centre, rise rate and peak at the glider's height."""
+        field, thermal = self.forecast, next(t for t in self.known.thermals if t.id == thermal_id)
         centre = field.centre_at(thermal_id, self.reading.height_m)
         peak = field.updraft_at(centre.real, centre.imag, self.reading.height_m) + field.sink_mps
         return ThermalForecast(lambda z: field.centre_at(thermal_id, z), thermal.rise_rate_mps, peak)
 
     def _leave_thermal(self, t: float, height: float, reason: str) -> None:
-        v = self.circling.finish(t, height, reason)
+        circling = self.circling
+        v = circling.finish(t, height, reason)
         self.result.thermals.append(v)
+        if self.replanner is not None:
+            self.observations.append(observation_of(self.id, v, circling.forecast, circling.wind))
+            if reason in SHORT_REASONS:
+                self.short_climbs.append(v)
         self._event({"t": t, "type": "thermal_left", "id": v.id, "height_m": height, "gain_m": v.achieved_gain_m,
                      "reason": reason, "found": v.found, "search_time_s": v.search_time_s})
         self.modes.go(Mode.REJOIN)
@@ -235,7 +348,7 @@ class Pilot:
         cross = projection.cross_track if projection is not None else math.nan
         record = FlightRecord(s.t, x, y, s.height_m, s.lat_deg, s.lon_deg, s.airspeed_mps, s.climb_mps, s.bank_rad,
                               s.pitch_rad, s.heading_rad, s.sideslip_rad, updraft, int(self.mode), progress, cross,
-                              self.leg, *self._thermal_columns(s.height_m))
+                              self.leg, *self._thermal_columns(s.height_m), self.plan_version)
         self.records.append(record)
         for recorder in self.recorders:
             recorder.record(self.result.id, record)
@@ -303,11 +416,12 @@ class Pilot:
 
 
 def fly_plan(scenario: Scenario, plan: Plan, air: ThermalField | None = None, config: FlightConfig = FlightConfig(),
-             recorders: tuple = (), seed: int = 0) -> list[GliderFlight]:
+             recorders: tuple = (), seed: int = 0, replanner: Replanner | None = None) -> list[GliderFlight]:
     """Fly every glider of a plan (its routes), each in its own JSBSim instance, stepped in lockstep so that
     what the recorders receive is in time order. ``air`` is the air the physics flies through (default: the
-    scenario's actual air); the autopilot knows the forecast. ``seed`` seeds the sensors' noise. The recorders
-    are closed on every path out (exceptions, Ctrl-C, and SIGTERM, which ``soar`` turns into SystemExit)."""
+    scenario's actual air); the autopilot knows the forecast. ``seed`` seeds the sensors' noise; a
+    ``replanner`` (``sim.replanning``) watches the team between steps and replans. The recorders are closed on
+    every path out (exceptions, Ctrl-C, and SIGTERM, which ``soar`` turns into SystemExit)."""
     try:
         air = air if air is not None else ThermalField.actual(scenario)
         forecast = ThermalField.of(scenario)
@@ -315,14 +429,16 @@ def fly_plan(scenario: Scenario, plan: Plan, air: ThermalField | None = None, co
         frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
         pilots = [Pilot(scenario, route, params, air, frame, config, recorders, forecast, seed)
                   for route in plan.routes.gliders]
-        _lockstep(pilots)
+        for pilot in pilots:
+            pilot.replanner = replanner
+        _lockstep(pilots, replanner)
         return [p.finish() for p in pilots]
     finally:
         for recorder in recorders:
             recorder.close()
 
 
-def _lockstep(pilots: list[Pilot]) -> None:
+def _lockstep(pilots: list[Pilot], replanner: Replanner | None = None) -> None:
     limits = [p.timeout_s() for p in pilots]
     active = list(range(len(pilots)))
     while active:
@@ -333,6 +449,5 @@ def _lockstep(pilots: list[Pilot]) -> None:
             pilot.result.wall_time_s += time.perf_counter() - started
             if not flying:
                 active.remove(k)
-
-
-
+        if replanner is not None and active:
+            replanner.poll(pilots, pilots[active[0]].airframe.time_s)

@@ -2,7 +2,8 @@
 
 ``CRUISE`` follows the planned route; ``THERMAL`` circles a thermal waypoint until the climb is done; ``REJOIN``
 flies back onto the route after a thermal, until within the rejoin tolerance (it may meet the next thermal on the
-way). The values are the mode codes stored in the flight records.
+way, and after a replan joins the new route the same way). The values are the mode codes stored in the flight
+records.
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ class Mode(IntEnum):
 
 #: the transitions the runner may make; anything else is a bug, raised as one
 TRANSITIONS = {
-    Mode.CRUISE: {Mode.THERMAL},                  # reached a thermal waypoint
+    Mode.CRUISE: {Mode.THERMAL, Mode.REJOIN},     # reached a thermal waypoint; a new plan to join
     Mode.THERMAL: {Mode.REJOIN},                  # the climb is done (gain, weak, time)
     Mode.REJOIN: {Mode.CRUISE, Mode.THERMAL},     # back on the route, or at the next thermal first
 }

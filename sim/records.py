@@ -38,6 +38,7 @@ class FlightRecord(NamedTuple):
     estimate_strength_mps: float     # its peak W
     actual_x: float          # the actual air's centre of that thermal at the glider's height (NaN: none there)
     actual_y: float
+    plan: int                # version of the plan being flown: 0 the initial plan, k the k-th replan (plans/NNN.json)
 
 
 RECORD_FIELDS = FlightRecord._fields

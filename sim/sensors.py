@@ -87,9 +87,15 @@ class Sensors:
                        self._wind)
 
     def netto_since_last(self, bank_rad: float) -> float:
-        """The netto reading averaged since the last call: the mean vario plus the polar's sink at the mean
-        airspeed and this bank (the air's vertical motion where the glider flew meanwhile)."""
-        count = max(self._count, 1)
-        vario, airspeed = self._vario_sum / count, self._airspeed_sum / count
-        self._vario_sum, self._airspeed_sum, self._count = 0.0, 0.0, 0
+        """The netto reading averaged since the last call (or ``restart_netto``): the mean vario plus the polar's
+        sink at the mean airspeed and this bank (the air's vertical motion where the glider flew meanwhile);
+        NaN when nothing was read since."""
+        if not self._count:
+            return math.nan
+        vario, airspeed = self._vario_sum / self._count, self._airspeed_sum / self._count
+        self.restart_netto()
         return vario + float(self.polar.sink(airspeed, abs(bank_rad)))
+
+    def restart_netto(self) -> None:
+        """Start the netto average afresh (on entering a thermal: the cruise before it is not its lift)."""
+        self._vario_sum, self._airspeed_sum, self._count = 0.0, 0.0, 0

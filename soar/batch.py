@@ -29,7 +29,7 @@ from sim.params import AircraftError, check_flyable
 from soar.formats.cup import load_scenario, resolve_names
 from soar.summary import percent_error
 
-SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft", "energy_model"}
+SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft", "energy_model", "replan", "share_thermals"}
 MAX_RUNS = 10_000           # runs per sweep (samples x scenarios x aircraft x models): each writes a folder first
 #: A re-run of a batch keeps every finished row and runs again those whose row is an error (the cause may be gone).
 RETRIED_OUTCOMES = {"error"}
@@ -50,6 +50,8 @@ class Task:
     record: str                  # none | mcap | all
     folder: str
     seed: int = 0                # the sensors' noise (soar fly --seed reproduces the run)
+    replan: bool = True
+    share_thermals: bool = True
 
 
 # --- sweep file ------------------------------------------------------------------------------------------
@@ -92,10 +94,11 @@ def load_sweep(path: str | Path) -> dict:
     models = sweep.get("energy_model", [None])
     if not isinstance(models, list) or not models or not all(m is None or m in ENERGY_MODELS for m in models):
         raise ScenarioError(path, "sweep.energy_model", models, f"must be a list of {', '.join(ENERGY_MODELS)}")
+    modes = _flight_modes(t)
     samples = t.number("samples", minimum=1)
     if samples != int(samples):
         t.fail("samples", "must be a whole number")
-    runs = int(samples) * len(scenarios) * len(aircraft) * len(models)
+    runs = int(samples) * len(scenarios) * len(aircraft) * len(models) * len(modes)
     if runs > MAX_RUNS:
         t.fail("samples", f"gives {runs} runs ({len(scenarios)} scenario(s) x {len(aircraft)} aircraft x "
                           f"{len(models)} energy model(s)): at most {MAX_RUNS} runs per sweep")
@@ -109,7 +112,25 @@ def load_sweep(path: str | Path) -> dict:
     for key, spec in doc.get("vary", {}).items():
         vary[key] = _distribution(path, key, spec)
     return {"name": name, "scenarios": scenarios, "samples": int(samples),
-            "seed": int(seed), "aircraft": aircraft, "energy_model": models, "vary": vary}
+            "seed": int(seed), "aircraft": aircraft, "energy_model": models, "modes": modes, "vary": vary}
+
+
+def _flight_modes(t: Table) -> list[tuple[bool, bool]]:
+    """(replan, share_thermals) of every way each sample is flown: ``replan = [true, false]`` flies it both
+    ways, ``share_thermals`` likewise (without replanning sharing changes nothing, so it is flown once)."""
+    flags = {}
+    for key in ("replan", "share_thermals"):
+        value = t.data.get(key, [True])
+        if not isinstance(value, list) or not value or not all(isinstance(v, bool) for v in value):
+            t.fail(key, "must be a list of true and false")
+        flags[key] = list(dict.fromkeys(value))
+    return list(dict.fromkeys((r, s and r) for r in flags["replan"] for s in flags["share_thermals"]))
+
+
+def _mode_label(replan: bool, share: bool, modes: list) -> str:
+    if len(modes) == 1:
+        return ""
+    return "-noreplan" if not replan else "-shared" if share else "-alone"
 
 
 def _distribution(path: Path, key: str, spec) -> tuple[str, float, float]:
@@ -204,19 +225,19 @@ def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
         base = resolve_names(tomllib.loads(base_path.read_text(encoding="utf-8")), base_path)
         for aircraft in sweep["aircraft"]:
             plane = aircraft or base.get("scenario", {}).get("aircraft", "coopsoar-uav")
-            for model in sweep["energy_model"]:
+            for model, (replan, share) in ((m, f) for m in sweep["energy_model"] for f in sweep["modes"]):
                 for sample in range(sweep["samples"]):
                     rng = np.random.default_rng([sweep["seed"], sample])
                     values = draw(sweep["vary"], rng)
                     stem = re.sub(r"[^A-Za-z0-9._-]", "_", base_path.stem)
-                    label = f"-{model}" if model else ""
+                    label = (f"-{model}" if model else "") + _mode_label(replan, share, sweep["modes"])
                     run_id = f"{sweep['name']}-{stem}-{plane}{label}-s{sample:03d}-seed{sweep['seed']}"
                     folder = out / run_id
                     folder.mkdir(parents=True, exist_ok=True)
                     path = folder / "scenario.toml"
                     path.write_text(tomli_w.dumps(derive(base, values, rng, aircraft, run_id, model)), encoding="utf-8")
                     seed = int(np.random.SeedSequence([sweep["seed"], sample]).generate_state(1)[0])
-                    out_tasks.append(Task(run_id, str(path), values, record, str(folder), seed))
+                    out_tasks.append(Task(run_id, str(path), values, record, str(folder), seed, replan, share))
     return out_tasks
 
 
@@ -224,7 +245,8 @@ def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
 def run_task(task: Task) -> list[dict]:
     """Plan and fly one derived scenario; its summary rows (one per glider), or one row with the error."""
     started = time.perf_counter()
-    base = {"run_id": task.run_id, "seed": task.seed, **{f"vary_{k}": v for k, v in task.variation.items()}}
+    base = {"run_id": task.run_id, "seed": task.seed, "replan": task.replan, "share_thermals": task.share_thermals,
+            **{f"vary_{k}": v for k, v in task.variation.items()}}
     try:
         summary = _fly(task)
     except Exception as exc:                          # a failed run is a row, never the end of the batch
@@ -245,6 +267,10 @@ def run_task(task: Task) -> list[dict]:
                      "energy_model": g["energy_model"],
                      "predicted_arrival_height_m": g["predicted_arrival_height_m"],
                      "interest_points_reached": len(g["interest_points_reached"]),
+                     "interest_points_passed": len(g["interest_points_passed"]),
+                     "replans": sum(r["glider"] == g["id"] for r in summary["replans"]),
+                     "first_replan_feasible": g["first_replan_feasible"],
+                     "arrival_margin_m": g["final_height_m"] - summary["reserve_m"],
                      "thermals_visited": len(g["thermals"]), "thermals_found": sum(t["found"] for t in g["thermals"]),
                      "search_time_s": sum(t["search_time_s"] for t in g["thermals"]),
                      "interest_points_planned": len(g["interest_points_reached"]) + len(g["interest_points_missed"]),
@@ -256,7 +282,8 @@ def run_task(task: Task) -> list[dict]:
 def _fly(task: Task) -> dict:
     from soar.mission import run_mission
 
-    return run_mission(task.scenario_path, task.folder, task.seed, record=task.record, overwrite=True).summary
+    return run_mission(task.scenario_path, task.folder, task.seed, record=task.record, overwrite=True,
+                       replan=task.replan, share_thermals=task.share_thermals).summary
 
 
 # --- results ---------------------------------------------------------------------------------------------

@@ -111,7 +111,8 @@ def _fly(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else Path("out") / load_scenario(args.scenario).name
     live = tuple(args.rerun) if mode in ("spawn", "connect") else ()
     result = run_mission(args.scenario, out, args.seed, args.plan, "mcap" if mode == "off" else "all", live,
-                         overwrite=args.overwrite)
+                         overwrite=args.overwrite, replan=args.replan == "on",
+                         share_thermals=args.share_thermals == "on")
     print("\n".join(summary_table(result.summary)))
     print(f"wrote {out / 'summary.json'}")
     md, page, problems = build_report(out, args.scenario, with_problems=True)
@@ -241,6 +242,10 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("-o", "--output", help="output folder (default out/<scenario>)")
     fly.add_argument("--seed", type=int, default=0, help="seeds the sensors' noise (the same seed gives the same flight)")
     fly.add_argument("--plan", help="fly this plan.json instead of planning")
+    fly.add_argument("--replan", choices=["on", "off"], default="on",
+                     help="replan in flight on what the team learns (default on)")
+    fly.add_argument("--share-thermals", choices=["on", "off"], default="on",
+                     help="one thermal map for the team (default on); off: each glider replans on its own")
     fly.add_argument("--overwrite", action="store_true",
                      help="replace an earlier run in the output folder (without it, such a folder is refused)")
     fly.add_argument("--rerun", nargs="+", default=["save"], metavar="MODE",

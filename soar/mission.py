@@ -13,6 +13,7 @@ from planner.plans import Plan, plan_to_dict, read_plan, write_plan
 from planner.scenario import Scenario, ScenarioError
 from sim.flight import GliderFlight, fly_plan
 from sim.params import check_flyable
+from sim.replanning import Replanner
 from soar.formats.cup import load_scenario, resolved_scenario_text
 from soar.formats.hooks import LAYOUT_NAME, write_flight_files
 from soar.record import close_all, open_recorders
@@ -36,7 +37,7 @@ class MissionResult:
 #: What a run writes into its folder (and ``--overwrite`` removes before a re-run: nothing else is touched).
 RUN_FILES = ("plan.json", "summary.json", "tracks.npz", "flight.mcap", "flight.rrd", "report.md", "report.html",
              LAYOUT_NAME)
-RUN_PATTERNS = ("report_*.png", "scenario-*.toml", ".partial-*", "igc/*.igc")
+RUN_PATTERNS = ("report_*.png", "scenario-*.toml", ".partial-*", "igc/*.igc", "plans/*.json")
 
 
 def run_files(folder: Path) -> list[Path]:
@@ -61,9 +62,12 @@ def prepare_folder(folder: Path, overwrite: bool) -> None:
 
 
 def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, plan_path: str | Path | None = None,
-                record: str = "all", live: tuple = (), overwrite: bool = False) -> MissionResult:
-    """Plan the scenario (or read ``plan_path``), fly it, and write plan.json, the recordings (``record``: none,
-    mcap or all), summary.json and tracks.npz into ``folder``. Raises ScenarioError on bad input (and on a folder
+                record: str = "all", live: tuple = (), overwrite: bool = False, replan: bool = True,
+                share_thermals: bool = True) -> MissionResult:
+    """Plan the scenario (or read ``plan_path``), fly it (replanning in flight unless ``replan`` is off, on a
+    thermal map the team shares unless ``share_thermals`` is off), and write plan.json, plans/NNN.json (the
+    initial plan and every replan), the recordings (``record``: none, mcap or all), summary.json and tracks.npz
+    into ``folder``. Raises ScenarioError on bad input (and on a folder
     holding an earlier run, unless ``overwrite``), AircraftError on an aircraft that cannot fly, and
     InfeasibleScenario when there is nothing flyable. Everything is checked before the first file is written;
     the recorders are closed on every path out, set-up included."""
@@ -76,13 +80,19 @@ def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, pl
     prepare_folder(folder, overwrite)
     write_plan(plan, folder / "plan.json")
     recorders: list = []
+    replanner = Replanner(scenario, plan, share_thermals) if replan else None
     try:
         open_recorders(folder, scenario, plan, seed, _self_describing(scenario_path, folder), air, record, live,
                        opened=recorders)
-        flights = fly_plan(scenario, plan, air, recorders=tuple(recorders), seed=seed)
+        flights = fly_plan(scenario, plan, air, recorders=tuple(recorders), seed=seed, replanner=replanner)
     finally:
         close_all(recorders)
+    versions = replanner.versions if replanner else [plan]
+    for k, version in enumerate(versions):
+        write_plan(version, folder / "plans" / f"{k:03d}.json")
     summary = mission_summary(scenario, plan, flights, seed)
+    summary["replanning"] = {"replan": replan, "share_thermals": share_thermals}
+    summary["replans"] = [r.as_dict() for r in replanner.log] if replanner else []
     _atomic(folder / "summary.json", lambda path: write_summary(summary, path))
     _atomic(folder / "tracks.npz", lambda path: write_tracks(flights, path))
     write_flight_files(folder, scenario, plan_to_dict(plan), {f.id: f.records for f in flights})

@@ -22,6 +22,7 @@ import numpy as np
 from planner.air import ThermalField
 from planner.aircraft import load_polar
 from planner.energy import PlanEnergyModel, TurnAwareModel
+from planner.ph import bernstein
 from planner.plans import Plan, read_plan
 from planner.prediction import height_profile
 from planner.routes import GliderRoute
@@ -181,7 +182,18 @@ def height_verdict(scenario: Scenario, route: GliderRoute, glider: dict, legs: l
 
 
 # --- pictures ------------------------------------------------------------------------------------------
-def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField, reached: set) -> bytes:
+def replanned_versions(folder: Path) -> list[Plan]:
+    """The plans flown after each replan (plans/001.json on), in order."""
+    return [read_plan(path) for path in sorted((Path(folder) / "plans").glob("*.json"))[1:]]
+
+
+def _route_xy(route: GliderRoute) -> np.ndarray:
+    u = np.linspace(0.0, 1.0, 25)
+    return np.concatenate([bernstein.evaluate(leg.curve.control_points(), u) for leg in route.legs])
+
+
+def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField, reached: set,
+                versions: list[Plan] = ()) -> bytes:
     from soar.pictures import plt
 
     heights = np.concatenate([t["height_m"] for t in tracks.values()])
@@ -200,6 +212,13 @@ def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField,
         ax.plot(route[:, 0], route[:, 1], "--", color=f"C{k}", lw=1.2, label=f"{g.id} planned")
         if g.id in tracks:
             ax.plot(tracks[g.id]["x"], tracks[g.id]["y"], "-", color=f"C{k}", lw=1.6, label=f"{g.id} flown")
+    colours = {g.id: f"C{k}" for k, g in enumerate(plan.routes.gliders)}
+    for n, version in enumerate(versions, start=1):
+        for g in version.routes.gliders if version.routes else ():
+            xy = _route_xy(g)
+            ax.plot(xy.real, xy.imag, ":", color=colours.get(g.id, "k"), lw=1.0)
+            ax.annotate(f"{g.id} plan {n}", (xy[0].real, xy[0].imag), xytext=(4, 4), textcoords="offset points",
+                        fontsize=7)
     for p in scenario.interest_points:
         ax.scatter(*p.at, marker="s", s=90, facecolors="none", edgecolors="green" if p.id in reached else "red")
         ax.annotate(f"{p.id} ({'reached' if p.id in reached else 'missed'})", p.at, xytext=(6, 6),
@@ -289,7 +308,8 @@ def _air_rows(scenario: Scenario, summary: dict) -> list[dict]:
             real = actual.thermal(t["id"])
             offset = (math.dist(t["forecast_centre"], t["actual_centre"])
                       if t.get("forecast_centre") and t.get("actual_centre") else None)
-            rows.append({**t, "glider": g["id"], "forecast": _strength(forecast[t["id"]]),
+            rows.append({**t, "glider": g["id"],
+                         "forecast": _strength(forecast[t["id"]]) if t["id"] in forecast else "none (met in flight)",
                          "actual": _strength(real) if real else "none", "offset_m": offset,
                          "found": "yes" if t.get("found") else "no"})
     return rows
@@ -328,7 +348,17 @@ def _html_table(rows: list[dict], columns) -> str:
                            [[html.escape(c) for c in _cells(r, columns)] for r in rows])
 
 
+def initial_plan_part(track: dict) -> dict:
+    """The records flown on the initial plan: the per-leg tables and the height picture compare against it (after
+    a replan the glider follows plans/NNN.json, listed under Replans)."""
+    if "plan" not in track:
+        return track
+    first = track["plan"] == 0
+    return {key: values[first] for key, values in track.items()}
+
+
 def glider_section(scenario, route: GliderRoute, glider, track, turn_aware, wind) -> dict:
+    track = initial_plan_part(track)
     legs = leg_rows(scenario, route, track, turn_aware)
     heights = height_rows(route, track, glider) if route.prediction is not None else []
     text, causes = (height_verdict(scenario, route, glider, heights) if route.prediction is not None
@@ -410,7 +440,7 @@ def _full_report(folder: Path, scenario_path, problems: list[str]) -> tuple[str,
     if not sections:
         raise ValueError("no glider could be reported in full")
     summary = {**summary, "gliders": gliders}
-    pictures = {"report_map.png": map_picture(scenario, plan, tracks, air, reached)}
+    pictures = {"report_map.png": map_picture(scenario, plan, tracks, air, reached, replanned_versions(folder))}
     pictures |= {f"report_height_{s['id']}.png": s["height_png"] for s in sections}
     for name, data in pictures.items():
         _write(folder / _safe_picture(name), data)
@@ -542,9 +572,26 @@ CRUISE_NOTE = ("Cruise losses against the still-air models: air-relative (the fl
                "strips out the lift and sink met and the wind; the arrival heights above are what counts.")
 
 
+REPLAN_COLUMNS = [("t_s", "t s", "{:.0f}"), ("glider", "glider", "{}"), ("trigger", "trigger", "{}"),
+                  ("before", "before", "{}"), ("after", "after", "{}"),
+                  ("predicted_arrival_height_m", "predicted arrival m", "{:.1f}"), ("latency_s", "replan s", "{:.2f}"),
+                  ("plan", "plan", "{}")]
+
+
+def _replan_rows(summary: dict) -> list[dict]:
+    return [{**r, "before": " ".join(r["before"]), "after": " ".join(r["after"])} for r in summary.get("replans", [])]
+
+
+def _md_replans(summary: dict) -> list[str]:
+    rows = _replan_rows(summary)
+    return ["## Replans", "", "Each replan in flight (dotted on the map: the plan flown after it).", "",
+            _md_table(rows, REPLAN_COLUMNS), ""] if rows else []
+
+
 def _markdown(scenario: Scenario, summary: dict, sections: list[dict]) -> str:
     out = [f"# Energy report: {scenario.name}", "", _intro(scenario, summary), "", "## Arrival heights", "",
            _md_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS), "", *_md_air(scenario, summary),
+           *_md_replans(summary),
            "![map](report_map.png)", "",
            "## Cruise loss by model", "", CRUISE_NOTE, "", _md_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), ""]
     for g, s in zip(summary["gliders"], sections):
@@ -595,6 +642,7 @@ def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dic
              '<div class="cards">' + "".join(card(g, s) for g, s in zip(summary["gliders"], sections)) + "</div>",
              "<h3>Arrival heights</h3>", _html_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS),
              *_html_air(scenario, summary),
+             *(["<h3>Replans</h3>", _html_table(_replan_rows(summary), REPLAN_COLUMNS)] if _replan_rows(summary) else []),
              "<h2>Map and height profiles</h2>", '<div class="figs">' + "".join(figures) + "</div>",
              "<h2>Cruise loss by model</h2>", f"<p>{html.escape(CRUISE_NOTE)}</p>",
              _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS)]

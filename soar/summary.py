@@ -45,8 +45,8 @@ def settled(records: dict, seconds: float = SETTLE_S) -> np.ndarray:
 def thermal_summary(visit: ThermalVisit, actual: ThermalField) -> dict:
     """One thermal visit: planned against achieved, what was found (and after how long a search), and the EKF's
     final estimate against the actual air at the exit height (scored after the flight: the flight never reads it)."""
-    real = actual.centre_at(visit.id, visit.exit_height_m) if actual.has(visit.id) else None
     estimate = visit.estimate
+    real = _actual_centre(visit, actual)
     error = abs(estimate.centre - real) if estimate is not None and real is not None else None
     point = (lambda z: [z.real, z.imag] if z is not None else None)
     return {"id": visit.id, "planned_gain_m": visit.planned_gain_m, "achieved_gain_m": visit.achieved_gain_m,
@@ -57,6 +57,27 @@ def thermal_summary(visit: ThermalVisit, actual: ThermalField) -> dict:
             "estimated_centre_error_m": error,
             "estimated_strength_mps": estimate.strength_mps if estimate else None,
             "estimated_radius_m": estimate.radius_m if estimate else None}
+
+
+def _first_replan_feasible(events: list[dict]) -> bool | None:
+    """Whether the first replan that involved the glider found it a feasible plan (None: never replanned)."""
+    first = next((e for e in events if e["type"] in ("replanned", "replan_failed")), None)
+    return None if first is None else first["type"] == "replanned"
+
+
+MATCH_RADIUS_M = 300.0      # lift met in flight is scored against the actual thermal nearest it, within this
+
+
+def _actual_centre(visit: ThermalVisit, actual: ThermalField) -> complex | None:
+    """The actual centre at the exit height of the thermal visited: the one of that id, or, for lift met in
+    flight (an id the forecast does not have), the actual thermal nearest the estimate."""
+    z = visit.exit_height_m
+    if actual.has(visit.id):
+        return actual.centre_at(visit.id, z)
+    if visit.estimate is None or not actual.thermals:
+        return None
+    nearest = min((actual.centre_at(t.id, z) for t in actual.thermals), key=lambda c: abs(c - visit.estimate.centre))
+    return nearest if abs(nearest - visit.estimate.centre) <= MATCH_RADIUS_M else None
 
 
 def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits, flight: GliderFlight,
@@ -71,7 +92,8 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
     cross = r["cross_track_m"][cruise]
     planned_ips = [i for i in visits.sequence if i in {p.id for p in scenario.interest_points}]
     airspeeds = np.array([leg.airspeed_mps or scenario.planner.cruise_speed_mps for leg in route.legs])
-    planned_airspeed = airspeeds[r["leg"].astype(int)] if len(r["t"]) else np.zeros(0)
+    initial = r["plan"] == 0                 # the per-leg comparisons are against the initial plan
+    planned_airspeed = np.where(initial, airspeeds[np.where(initial, r["leg"], 0).astype(int)], np.nan)
     profile_s, profile_h = height_profile(scenario, route)
     progress = r["s_m"][np.isfinite(r["s_m"])]
     reached = [e["id"] for e in flight.events if e["type"] == "interest_point_passed"]
@@ -94,13 +116,15 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
         **cruise_energy(r),
         "interest_points_reached": [i for i in planned_ips if i in reached],
         "interest_points_missed": [i for i in planned_ips if i not in reached],
+        "interest_points_passed": sorted(set(reached)),      # any plan's, the replans' included
+        "first_replan_feasible": _first_replan_feasible(flight.events),
         "interest_point_closest_m": {ip: d for ip, (d, _) in sorted(flight.ip_closest.items())},
         "thermals": [thermal_summary(v, actual) for v in flight.thermals],
         "cross_track_rms_m": float(np.sqrt(np.mean(cross ** 2))) if len(cross) else 0.0,
         "cross_track_max_m": float(np.max(np.abs(cross))) if len(cross) else 0.0,
         "rejoin_max_m": flight.rejoin_max_m,
-        "airspeed_error_max_mps": float(np.max(np.abs(r["airspeed_mps"] - planned_airspeed)[cruise & settled(r)]))
-        if (cruise & settled(r)).any() else 0.0,
+        "airspeed_error_max_mps": float(np.max(np.abs(r["airspeed_mps"] - planned_airspeed)[cruise & settled(r) & initial]))
+        if (cruise & settled(r) & initial).any() else 0.0,
         "sideslip_max_deg": float(np.degrees(np.max(np.abs(r["sideslip_rad"])))) if len(r["t"]) else 0.0,
         "sim_time_s": float(r["t"][-1]) if len(r["t"]) else 0.0,
         "wall_time_s": flight.wall_time_s,
@@ -113,6 +137,8 @@ def mission_summary(scenario: Scenario, plan: Plan, flights: list[GliderFlight],
         "scenario": scenario.name,
         "seed": seed,
         "aircraft": scenario.aircraft,
+        "reserve_m": scenario.planner.reserve_m,
+        "replans": [],
         "versions": {p: version(p) for p in ("coopsoar", "jsbsim", "numpy")},
         "gliders": [glider_summary(scenario, route, plan.visits.glider(route.id), f, actual)
                     for route, f in zip(plan.routes.gliders, flights)],

@@ -49,3 +49,14 @@ class PlannedHeight:
         """(s held, predicted loss there)."""
         s = self.progress.update(glider, s_m)
         return s, self.models[glider].predicted_loss_at(s)
+
+
+def route_samples(route) -> list[tuple[complex, float]]:
+    """Points along a route with the height its prediction gives there (0 without a prediction)."""
+    u, rows, s = np.linspace(0.0, 1.0, 25), [], 0.0
+    profile = route.prediction.profile if route.prediction is not None else None
+    for leg in route.legs:
+        for z, at in zip(bernstein.evaluate(leg.curve.control_points(), u), s + leg.arc_length_m * u):
+            rows.append((complex(z), float(np.interp(at, *profile)) if profile is not None else 0.0))
+        s += leg.arc_length_m
+    return rows

@@ -21,7 +21,7 @@ from planner.plans import Plan, plan_json
 from sim.modes import Mode
 from sim.records import FlightRecord
 from soar.record import signals_deferred
-from soar.record.common import PlannedHeight, event_text, planned_route_3d, thermal_cylinder
+from soar.record.common import PlannedHeight, event_text, planned_route_3d, route_samples, thermal_cylinder
 from soar.record.schemas import SCHEMAS, schema_bytes
 
 CHUNK_BYTES = 256 * 1024
@@ -140,6 +140,16 @@ class McapRecorder:
         self._write(base + "fix", "foxglove.LocationFix", t, {
             "timestamp": stamp(t), "frame_id": glider, "latitude": state["lat_deg"], "longitude": state["lon_deg"],
             "altitude": state["height_m"], "position_covariance": [0.0] * 9, "position_covariance_type": 0})
+
+    def route(self, glider: str, t: float, route, version: int) -> None:
+        """A replan's new route: the /plan scene's entity of this glider replaced at time ``t`` (drawn at the
+        heights its own prediction gives, or at ground level without one)."""
+        points = [{"x": z.real, "y": z.imag, "z": h} for z, h in route_samples(route)]
+        self._write("/plan", "foxglove.SceneUpdate", t, {"deletions": [], "entities": [{
+            "timestamp": stamp(t), "frame_id": "world", "id": f"route/{glider}", "lifetime": stamp(0),
+            "frame_locked": False, "metadata": [{"key": "plan", "value": f"plans/{version:03d}.json"}],
+            "lines": [{"type": 0, "pose": _identity(), "thickness": 2.0, "scale_invariant": True, "points": points,
+                       "color": {"r": 0.1, "g": 0.4, "b": 0.9, "a": 1.0}, "colors": [], "indices": []}]}]})
 
     def event(self, glider: str, event: dict) -> None:
         text = event_text(event)

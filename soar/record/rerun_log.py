@@ -23,7 +23,7 @@ import rerun.blueprint as rrb
 from planner.plans import Plan
 from sim.records import RECORD_FIELDS, FlightRecord
 from soar.record import signals_deferred
-from soar.record.common import PlannedHeight, event_text, planned_route_3d, thermal_cylinder
+from soar.record.common import PlannedHeight, event_text, planned_route_3d, route_samples, thermal_cylinder
 
 LIVE_FLUSH_S = 5.0
 SAVE_FLUSH_S = float(os.environ.get("COOPSOAR_RRD_FLUSH_S", "10.0"))   # simulated seconds a SIGKILL may lose
@@ -114,6 +114,13 @@ class RerunRecorder:
             self.rec.flush(timeout_sec=0.0 if self.flush_every == LIVE_FLUSH_S else 5.0)
         except Exception:                 # a slow sink: the rows are still queued, and the final flush waits
             pass
+
+    def route(self, glider: str, t: float, route, version: int) -> None:
+        """A replan's new route, on the timeline from ``t`` (the initial plan's stays static beside it)."""
+        xyz = [[z.real, z.imag, h] for z, h in route_samples(route)]
+        self.rec.set_time("sim_time", duration=t)
+        self.rec.log(f"/world/replanned_routes/{glider}", rr.LineStrips3D([xyz], colors=[[120, 200, 255]],
+                                                                          labels=[f"plan {version:03d}"]))
 
     def _send_estimates(self, glider: str, a: np.ndarray) -> None:
         """While thermalling: the EKF's estimate (centre, radius, strength) and the actual centre at the glider's

@@ -1,0 +1,261 @@
+"""Replanning in flight (ours: the thesis plans once, offline; ArduPilot soars one aircraft and has no team plan):
+the team watches each glider against its plan and plans again, from where every glider is, on what it has learnt
+about the air.
+
+Triggers, each logged with its reason: a thermal left short of its planned gain (``weak``, ``not_found``,
+``ceiling``); the predicted arrival height, from the glider's height now along the rest of its route, more than
+``ARRIVAL_MARGIN_M`` below the reserve (checked every ``CHECK_EVERY_S``: the periodic check); and, with sharing, a
+report from another glider that changed the thermal map (a dud, a thermal found away from its forecast place, lift
+met in cruise).
+
+A replan is joint: VSP over every glider still gliding (not circling, not landed) from its current state (the
+autopilot's: GPS position, GPS course, altimeter), in the wind the gliders measure, over the interest points
+nobody has passed yet and no circling glider still has to visit, and the thermals the map believes in; EPP from
+each current position and course. A glider whose new plan has no feasible route keeps the one it has (and the
+event says so). Without sharing each glider replans alone, on its own observations, over the points no other
+glider is planned to visit.
+
+The thermal map (:class:`ThermalMap`): the forecast thermals, amended by observations. A thermal left
+``not_found`` is dropped; one found is moved to where its EKF put it (the column's foot: the estimated centre less
+the lean, wind x height / rise rate) with its strength scaled by estimated over forecast peak; lift met in cruise
+(filtered netto above ``CRUISE_LIFT_MPS`` farther than ``KNOWN_RADIUS_M`` from any thermal known) becomes a new
+thermal there. Observations age: after ``LIFETIME_S`` (Allen's thermals live 10-30 minutes) an amendment lapses
+and the thermal is believed as forecast again (a lift report is forgotten).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from planner.scenario import Glider, Scenario, Thermal
+
+LIFETIME_S = 1200.0            # an observation is trusted this long
+ARRIVAL_MARGIN_M = 10.0        # predicted arrival this far below the reserve triggers a replan
+CHECK_EVERY_S = 30.0           # the periodic check of the predicted arrival
+CRUISE_LIFT_MPS = 1.0          # filtered netto in cruise above this is lift worth reporting
+KNOWN_RADIUS_M = 150.0         # lift met within this of a thermal the map knows is that thermal
+START_CLEARANCE_M = 40.0       # waypoints this close to a replanning glider are left out of its replan
+SHORT_REASONS = {"weak", "not_found", "ceiling"}
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What one glider learnt of one thermal: found or not, and (found) its foot and strength in the thermal
+    model's own units (w* for Allen, peak for Gaussian)."""
+
+    thermal_id: str
+    t: float
+    glider: str
+    found: bool
+    at: tuple[float, float] | None = None
+    strength_mps: float | None = None
+    new: bool = False              # lift the map did not know (met in cruise)
+
+
+@dataclass
+class ThermalMap:
+    """The thermals a glider (or the team, shared) believes in: the forecast, amended by observations."""
+
+    forecast: tuple[Thermal, ...]
+    observations: dict[str, Observation] = field(default_factory=dict)
+
+    def observe(self, observation: Observation) -> bool:
+        """Take an observation; True when it changes what the map believes."""
+        before = self.observations.get(observation.thermal_id)
+        self.observations[observation.thermal_id] = observation
+        return before is None or before.found != observation.found or before.at != observation.at
+
+    def thermals(self, t: float, default_gain_m: float) -> tuple[Thermal, ...]:
+        """The thermals believed in at time ``t``."""
+        believed = []
+        for thermal in self.forecast:
+            seen = self._fresh(thermal.id, t)
+            if seen is None:
+                believed.append(thermal)
+            elif seen.found:
+                believed.append(replace(thermal, at=seen.at, strength_mps=seen.strength_mps))
+        for seen in self.observations.values():
+            if seen.new and seen.found and self._fresh(seen.thermal_id, t):
+                believed.append(Thermal(seen.thermal_id, seen.at, 0.0, default_gain_m, "allen", seen.strength_mps,
+                                        self.forecast[0].size_m if self.forecast else 1200.0,
+                                        self.forecast[0].top_m if self.forecast else 1200.0))
+        return tuple(believed)
+
+    def _fresh(self, thermal_id: str, t: float) -> Observation | None:
+        seen = self.observations.get(thermal_id)
+        return seen if seen is not None and t - seen.t <= LIFETIME_S else None
+
+    def knows_lift_near(self, at: complex, t: float, default_gain_m: float) -> bool:
+        return any(abs(complex(*th.at) - at) < KNOWN_RADIUS_M for th in self.thermals(t, default_gain_m))
+
+
+@dataclass(frozen=True)
+class GliderNow:
+    """A glider as its autopilot knows it at the moment of a replan."""
+
+    id: str
+    position: complex
+    course_deg: float              # compass
+    height_m: float
+    wind: complex                  # its wind estimate
+
+
+def replan_scenario(scenario: Scenario, now: list[GliderNow], interest_points: set[str],
+                    thermals: tuple[Thermal, ...]) -> Scenario:
+    """The planning problem of a replan: the gliders from where they are, the interest points still to visit,
+    the thermals believed in (without those too close to a glider to be a waypoint of its route), and the wind
+    the gliders measure (their mean estimate) in place of the forecast's."""
+    starts = [g.position for g in now]
+    wind = sum((g.wind for g in now), 0j) / len(now)
+    gliders = tuple(Glider(g.id, (g.position.real, g.position.imag), g.course_deg, scenario.glider(g.id).goal,
+                           _energy(scenario, g.height_m), g.height_m, scenario.glider(g.id).goal_heading_deg)
+                    for g in now)
+    clear = (lambda at: all(abs(complex(*at) - s) >= START_CLEARANCE_M for s in starts))
+    ips = tuple(p for p in scenario.interest_points if p.id in interest_points and clear(p.at))
+    return replace(scenario, gliders=gliders, interest_points=ips, thermals=tuple(t for t in thermals if clear(t.at)),
+                   actual=None, environment=replace(scenario.environment, wind_mps=(wind.real, wind.imag)))
+
+
+def _energy(scenario: Scenario, height_m: float) -> float:
+    """The range the thesis's bookkeeping gives a height (the physical model reads the height itself)."""
+    return max(height_m - scenario.planner.reserve_m, 0.0) * scenario.planner.glide_ratio
+
+
+def compass_deg(velocity: complex) -> float:
+    return (90.0 - math.degrees(math.atan2(velocity.imag, velocity.real))) % 360.0
+
+
+@dataclass
+class Replan:
+    """One replan, as summary.json lists it (one entry per glider whose plan it changed)."""
+
+    t_s: float
+    trigger: str
+    glider: str
+    before: tuple[str, ...]
+    after: tuple[str, ...]
+    predicted_arrival_height_m: float | None
+    latency_s: float
+    version: int                   # plans/NNN.json
+
+    def as_dict(self) -> dict:
+        return {"t_s": self.t_s, "trigger": self.trigger, "glider": self.glider, "before": list(self.before),
+                "after": list(self.after), "predicted_arrival_height_m": self.predicted_arrival_height_m,
+                "latency_s": self.latency_s, "plan": f"plans/{self.version:03d}.json"}
+
+
+class Replanner:
+    """Watches every pilot against its plan and replans on triggers (see the module docstring). ``poll`` runs
+    between lockstep rounds; ``versions`` holds every plan flown (the first is the initial plan) and ``log``
+    every replan."""
+
+    def __init__(self, scenario: Scenario, plan, share: bool = True, solver: str = "auto"):
+        from planner.energy import planned_gain
+
+        self.scenario, self.share, self.solver = scenario, share, solver
+        shared = ThermalMap(scenario.thermals)
+        self.maps = {g.id: shared if share else ThermalMap(scenario.thermals) for g in scenario.gliders}
+        self.default_gain_m = max((planned_gain(scenario, t.id) for t in scenario.thermals), default=150.0)
+        self.versions, self.log = [plan], []
+        self.pending: dict[str, list[str]] = {}
+        self._next_check = {g.id: CHECK_EVERY_S for g in scenario.gliders}
+
+    def knows_lift_near(self, glider: str, at: complex, t: float) -> bool:
+        return self.maps[glider].knows_lift_near(at, t, self.default_gain_m)
+
+    def poll(self, pilots: list, t: float) -> None:
+        """Take what the pilots observed, collect the triggers, and replan if any fired for a gliding glider."""
+        flying = [p for p in pilots if p.flying]
+        for p in flying:
+            for observation in p.take_observations():
+                self._observe(p, observation, flying)
+            for visit in p.take_short_climbs():
+                self._trigger(p.id, f"thermal {visit.id} left {visit.reason} ({visit.achieved_gain_m:.0f} of "
+                                    f"{visit.planned_gain_m:.0f} m)")
+            if t >= self._next_check[p.id]:
+                self._next_check[p.id] = t + CHECK_EVERY_S
+                arrival = p.predicted_arrival_m()
+                if arrival is not None and arrival < self.scenario.planner.reserve_m - ARRIVAL_MARGIN_M:
+                    self._trigger(p.id, f"predicted arrival {arrival:.0f} m, below the reserve")
+        ready = [p for p in flying if p.gliding and self.pending.get(p.id)]
+        if ready:
+            self._replan(flying, ready, t)
+
+    def _observe(self, pilot, observation: Observation, flying: list) -> None:
+        changed = self.maps[pilot.id].observe(observation)
+        if changed and self.share:
+            what = ("not found" if not observation.found else "lift met" if observation.new else "found")
+            for other in flying:
+                if other is not pilot:
+                    self._trigger(other.id, f"report from {pilot.id}: {observation.thermal_id} {what}")
+
+    def _trigger(self, glider: str, reason: str) -> None:
+        self.pending.setdefault(glider, []).append(reason)
+
+    def _replan(self, flying: list, ready: list, t: float) -> None:
+        """Joint (sharing: every gliding glider, the shared map) or alone (each triggered glider, its own map)."""
+        if self.share:
+            gliding = [p for p in flying if p.gliding]
+            self._plan_for(gliding, [p for p in flying if not p.gliding], t, self.maps[gliding[0].id])
+        else:
+            for p in ready:
+                self._plan_for([p], [q for q in flying if q is not p], t, self.maps[p.id])
+
+    def _plan_for(self, pilots: list, others: list, t: float, thermal_map: ThermalMap) -> None:
+        import time
+
+        import planner
+        from planner.planning import InfeasibleScenario
+
+        passed = set().union(*(p.passed_points() for p in pilots + others))
+        held = set().union(*(q.remaining_points() for q in others))
+        points = {ip.id for ip in self.scenario.interest_points} - passed - held
+        thermals = thermal_map.thermals(t, self.default_gain_m)
+        problem = replan_scenario(self.scenario, [p.now() for p in pilots], points, thermals)
+        trigger = "; ".join(dict.fromkeys(r for p in pilots for r in self.pending.pop(p.id, [])))
+        started = time.perf_counter()
+        try:
+            plan = planner.plan(problem, self.solver)
+        except InfeasibleScenario as exc:
+            plan, why = None, str(exc)
+        latency = time.perf_counter() - started
+        if plan is None or plan.routes is None:
+            for p in pilots:
+                p.event({"t": t, "type": "replan_failed", "trigger": trigger, "detail": why[:300]})
+            return
+        self.versions.append(plan)
+        for p in pilots:
+            route = plan.route(p.id)
+            before = p.remaining_sequence()
+            p.follow(route, problem, len(self.versions) - 1)
+            arrival = route.prediction.arrival_height_m if route.prediction is not None else None
+            entry = Replan(t, trigger, p.id, before, plan.visits.glider(p.id).sequence, arrival, latency,
+                           len(self.versions) - 1)
+            self.log.append(entry)
+            p.event({"t": t, "type": "replanned", "trigger": trigger, "before": " ".join(before),
+                     "after": " ".join(entry.after), "latency_s": latency})
+
+
+def observation_of(glider: str, visit, forecast, wind: complex) -> Observation:
+    """What a thermal visit taught: not there, or its foot (the estimated centre less the column's lean at the
+    exit height) and its strength (the forecast's, scaled by estimated over forecast peak)."""
+    if not visit.found or visit.estimate is None:
+        return Observation(visit.id, visit.exit_t, glider, False)
+    foot = visit.estimate.centre - wind * visit.exit_height_m / forecast.rise_rate_mps
+    scale = visit.estimate.strength_mps / max(forecast.strength_mps, 0.1)
+    return Observation(visit.id, visit.exit_t, glider, True, (foot.real, foot.imag),
+                       forecast.rise_rate_mps * scale)
+
+
+def lift_report(glider: str, count: int, t: float, at: complex, height_m: float, peak_netto_mps: float,
+                wind: complex, known: Scenario) -> Observation:
+    """Lift met in cruise, as a new thermal of Allen's model: its foot below where the netto peaked (less the
+    lean), w* such that Allen's peak at that height is the netto felt (an underestimate off the core), its top
+    the forecast thermals' (or Allen's mid-range 1200 m)."""
+    from planner.air import allen_profile
+
+    top = known.thermals[0].size_m if known.thermals else 1200.0
+    per_w_star = float(allen_profile(0.0, height_m, 1.0, top)[0])
+    w_star = peak_netto_mps / per_w_star if per_w_star > 0 else peak_netto_mps
+    foot = at - wind * height_m / w_star
+    return Observation(f"lift-{glider}-{count}", t, glider, True, (foot.real, foot.imag), w_star, new=True)
