@@ -5,8 +5,8 @@ Signs (JSBSim): +elevator = nose down, +aileron = roll right, -rudder opposes +s
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from math import isfinite
 
 from sim.jsbsim_io import State
 from sim.params import InnerGains
@@ -23,8 +23,12 @@ class Pid:
     integral: float = 0.0
 
     def step(self, error: float, rate: float, dt: float) -> float:
-        self.integral = min(max(self.integral + self.ki * error * dt, -self.limit), self.limit)
-        return self.kp * error + self.integral - self.kd * rate
+        """One tick. The clamp is ``min(max(...))`` written out (the same result without two builtin calls: the
+        loops run every 120 Hz step)."""
+        integral, limit = self.integral + self.ki * error * dt, self.limit
+        integral = -limit if -limit > integral else integral
+        self.integral = integral = limit if limit < integral else integral
+        return self.kp * error + integral - self.kd * rate
 
 
 class InnerLoops:
@@ -53,4 +57,8 @@ class InnerLoops:
 
 
 def _clip(value: float) -> float:
-    return min(max(value, -1.0), 1.0) if math.isfinite(value) else 0.0
+    """``min(max(value, -1.0), 1.0)`` for a finite value (written out, as in ``Pid.step``), else 0."""
+    if not isfinite(value):
+        return 0.0
+    value = -1.0 if -1.0 > value else value
+    return 1.0 if 1.0 < value else value

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 from planner.air import ThermalField
+from planner.air_point import point_updraft
 from planner.energy import planned_gain, start_height_m
 from planner.plans import Plan
 from planner.routes import GliderRoute
@@ -125,8 +126,11 @@ class Pilot:
             return self._end("diverged", f"non-finite state at t = {t:.2f} s")
         x, y = self.frame.to_local(state.lat_deg, state.lon_deg)
         here = complex(x, y)
-        updraft = self.air.updraft_at(x, y, height)
-        self.airframe.set_air(updraft, self.wind_east, self.wind_north)
+        updraft = point_updraft(self.air)(x, y, height)        # = air.updraft_at, compiled (planner.air_point)
+        if self._count < 0:                                    # the wind once (run_ic set it from the ic/ values),
+            self.airframe.set_air(updraft, self.wind_east, self.wind_north)
+        else:                                                  # then JSBSim keeps it: the updraft alone
+            self.airframe.set_updraft(updraft)
         ground = state.ground_velocity
         self._count += 1
         if self._count % self._guidance_every == 0:           # outer loop at guidance_hz, inner loops every step

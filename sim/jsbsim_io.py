@@ -80,6 +80,7 @@ class State(NamedTuple):
         return complex(self.v_east_mps, self.v_north_mps)
 
 
+_make_state = State._make
 _STATE_PROPERTIES = ("simulation/sim-time-sec", "position/lat-geod-deg", "position/long-gc-deg", "position/h-agl-ft",
                      "velocities/vtrue-fps", "velocities/h-dot-fps", "attitude/phi-rad", "attitude/theta-rad",
                      "attitude/psi-rad", "aero/beta-rad", "aero/alpha-rad", "velocities/v-east-fps",
@@ -117,6 +118,7 @@ class Airframe:
         self.fdm, self.name, self.dt = fdm, name, dt
         manager = fdm.get_property_manager()
         self._state = tuple(manager.get_node(p) for p in _STATE_PROPERTIES)
+        self._readers = tuple(node.get_double_value for node in self._state)
         self._air = tuple(manager.get_node(p) for p in ("atmosphere/wind-down-fps", "atmosphere/wind-east-fps",
                                                          "atmosphere/wind-north-fps"))
         self._controls = tuple(manager.get_node(p) for p in ("fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
@@ -131,10 +133,11 @@ class Airframe:
         return self._state[0].get_double_value()
 
     def state(self) -> State:
-        (t, lat, lon, h, v, hdot, phi, theta, psi, beta, alpha, ve, vn, p, thetadot) = [
-            n.get_double_value() for n in self._state]
-        return State(t, lat, lon, h * FT, v * FPS, hdot * FPS, phi, theta, psi, beta, alpha, ve * FPS, vn * FPS, p,
-                     thetadot)
+        """The flight state now, in SI. Read through bound node readers into ``State._make`` (no keyword
+        handling): it runs every step, and that halves its cost."""
+        t, lat, lon, h, v, hdot, phi, theta, psi, beta, alpha, ve, vn, p, thetadot = self._readers
+        return _make_state((t(), lat(), lon(), h() * FT, v() * FPS, hdot() * FPS, phi(), theta(), psi(), beta(),
+                            alpha(), ve() * FPS, vn() * FPS, p(), thetadot()))
 
     def height_m(self) -> float:
         return self._state[3].get_double_value() * FT
@@ -168,6 +171,10 @@ class Airframe:
         down.set_double_value(-mps_to_fps(updraft_mps))
         east.set_double_value(mps_to_fps(wind_east_mps))
         north.set_double_value(mps_to_fps(wind_north_mps))
+
+    def set_updraft(self, updraft_mps: float) -> None:
+        """The updraft alone, for the flight loop: JSBSim keeps the horizontal wind that ``set_air`` wrote."""
+        self._air[0].set_double_value(-mps_to_fps(updraft_mps))
 
     def start(self, s: InitialState, alpha_deg: float | None = None, wind_mps: tuple[float, float] = (0.0, 0.0)) -> None:
         """Write the initial conditions (SI in, JSBSim units out) and run_ic(). In a wind (east, north), the

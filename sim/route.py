@@ -3,7 +3,7 @@ aircraft, found by Newton's method on the polynomial, with arc length along the 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -11,10 +11,10 @@ from planner.ph.quintic import PHQuintic
 from planner.routes import GliderRoute
 
 
-@dataclass(frozen=True)
-class Projection:
+class Projection(NamedTuple):
     """Nearest point of the route: leg index, curve parameter, arc length s along the route, the point, unit
-    tangent (complex), curvature, and the signed cross-track error (positive: aircraft left of the path)."""
+    tangent (complex), curvature, and the signed cross-track error (positive: aircraft left of the path). A named
+    tuple: one is built at every guidance step, and a frozen dataclass costs several times more to build."""
 
     leg: int
     t: float
@@ -75,10 +75,13 @@ class RouteTracker:
             f = ((q - p) * v.conjugate()).real
             df = abs(v) ** 2 + ((q - p) * a.conjugate()).real
             step = f / df if df > 0 else f / (abs(v) ** 2 + 1e-12)
-            step = min(max(step, -MAX_NEWTON_STEP), MAX_NEWTON_STEP)
+            step = -MAX_NEWTON_STEP if -MAX_NEWTON_STEP > step else step      # min(max(...)) written out
+            step = MAX_NEWTON_STEP if MAX_NEWTON_STEP < step else step
             if abs(step) < 1e-9:
                 return t
-            t_new = min(max(t - step, 0.0), 1.0)
+            t_new = t - step
+            t_new = 0.0 if 0.0 > t_new else t_new
+            t_new = 1.0 if 1.0 < t_new else t_new
             q_new = _horner(r, t_new)
             if abs(q_new - p) > abs(q - p) + 1e-9:
                 return t

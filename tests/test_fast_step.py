@@ -1,0 +1,31 @@
+"""The fast forms of the flight step's parts (issue 17) against the models they stand for."""
+from __future__ import annotations
+
+import numpy as np
+
+from planner.air import ThermalField
+from planner.air_point import point_updraft
+from planner.scenario import Thermal, wind_vector
+
+
+def spec(ident, at, model, strength, size, top) -> Thermal:
+    return Thermal(ident, at, 0.0, None, model, strength, size, top)
+
+
+def test_point_updraft_equals_the_field_bit_for_bit():
+    """The compiled one-point field gives exactly what ThermalField.updraft_at gives, on every model, with wind,
+    environmental sink and uniform sink, above and below the mixing layer, in and out of the cores."""
+    rng = np.random.default_rng(17)
+    specs = [spec("a", (0.0, 0.0), "allen", 2.5, 1200.0, 1200.0),
+             spec("b", (700.0, 300.0), "gaussian", 3.0, 60.0, 900.0),
+             spec("c", (-400.0, 600.0), "allen", 1.8, 900.0, 900.0),
+             spec("d", (300.0, -200.0), "allen", 1.2, 2500.0, 2500.0)]
+    fields = (ThermalField(specs, wind_vector(200.0, 3.0), 0.2, 4000.0 ** 2), ThermalField(specs[:1]),
+              ThermalField(specs[1:2], sink_mps=0.3), ThermalField(specs[3:], wind_vector(45.0, 6.0)),
+              ThermalField([]), ThermalField([], sink_mps=0.5))
+    for field in fields:
+        fast = point_updraft(field)
+        x, y, z = rng.uniform(-900, 1500, 4000), rng.uniform(-600, 1300, 4000), rng.uniform(-5, 2600, 4000)
+        exact = [field.updraft_at(a, b, c) for a, b, c in zip(x.tolist(), y.tolist(), z.tolist())]
+        assert [fast(a, b, c) for a, b, c in zip(x.tolist(), y.tolist(), z.tolist())] == exact
+        assert point_updraft(field) is fast                      # compiled once per field
