@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import planner  # noqa: E402
+import sim.flight  # noqa: E402
 from planner.air import ThermalField  # noqa: E402
 from planner.scenario import load_scenario  # noqa: E402
 from sim.control import InnerLoops  # noqa: E402
@@ -36,7 +37,7 @@ BARE_STEPS = 60_000
 #: the parts of a step: (label, [(class, method), ...]); "rest" is what the step spends outside them
 PARTS = [
     ("fdm.run (JSBSim)", [(Airframe, "run")]),
-    ("thermal field", [(ThermalField, "updraft_at")]),
+    ("thermal field", [(sim.flight, "point_updraft")]),          # the compiled function it returns is timed
     ("route projection", [(RouteTracker, "project")]),
     ("inner loops", [(InnerLoops, "step")]),
     ("recorders (MCAP + Rerun)", [(McapRecorder, "record"), (McapRecorder, "event"), (McapRecorder, "close"),
@@ -94,10 +95,14 @@ def instrumented(scenario_path: Path, scenario, plan, air, folder: Path) -> tupl
                 calls[label] += 1
         return timed
 
+    def wrap_compiled(label, compile_):
+        return lambda field: wrap(label, compile_(field))
+
     for label, methods in PARTS:
         for owner, name in methods:
             saved.append((owner, name, owner.__dict__[name]))
-            setattr(owner, name, wrap(label, owner.__dict__[name]))
+            timed = wrap_compiled if owner is sim.flight else wrap
+            setattr(owner, name, timed(label, owner.__dict__[name]))
     try:
         fly_recorded(scenario_path, scenario, plan, air, folder)
     finally:

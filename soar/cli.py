@@ -114,7 +114,8 @@ def _fly(args: argparse.Namespace) -> int:
                          overwrite=args.overwrite)
     print("\n".join(summary_table(result.summary)))
     print(f"wrote {out / 'summary.json'}")
-    md, page, problems = build_report(out, args.scenario, with_problems=True)
+    tracks = {f.id: f.records for f in result.flights}                 # just flown: no need to read the MCAP back
+    md, page, problems = build_report(out, args.scenario, with_problems=True, tracks=tracks)
     for line in problems:
         print(f"report: {line}", file=sys.stderr)
     print(f"wrote {page}")

@@ -310,14 +310,19 @@ def glider_section(scenario, route: GliderRoute, glider, track, turn_aware, wind
     }
 
 
-def build_report(folder: str | Path, scenario_path: str | Path | None = None, with_problems: bool = False):
+def build_report(folder: str | Path, scenario_path: str | Path | None = None, with_problems: bool = False,
+                 tracks: dict | None = None):
     """Write report.md (with its PNGs beside it) and a self-contained report.html for a run folder; returns
     their paths (and, ``with_problems``, what could not be read). Never raises on damaged or missing run files:
-    a killed or diverged run is reported from what was recovered, and the report says so."""
+    a killed or diverged run is reported from what was recovered, and the report says so.
+
+    ``tracks``: the flown records per glider (``GliderFlight.records``) when the caller has just flown the run
+    (``soar fly``): the same values the MCAP holds, so reading them back from it (most of the report's time) is
+    skipped. Without them the MCAP is read, as for any finished run folder."""
     folder = Path(folder)
     problems: list[str] = []
     try:
-        md, page = _full_report(folder, scenario_path, problems)
+        md, page = _full_report(folder, scenario_path, problems, tracks)
     except Exception as exc:           # something the full report needs is missing or damaged
         found: list[str] = []
         md, page = _partial_report(folder, scenario_path, found)
@@ -354,13 +359,13 @@ def _read_summary(path: Path) -> dict:
     return summary
 
 
-def _full_report(folder: Path, scenario_path, problems: list[str]) -> tuple[str, str]:
+def _full_report(folder: Path, scenario_path, problems: list[str], tracks: dict | None = None) -> tuple[str, str]:
     plan = read_plan(folder / "plan.json")
     summary = _read_summary(folder / "summary.json")
     scenario_file = Path(scenario_path) if scenario_path else _attached_scenario(folder)
     scenario = load_scenario(scenario_file)
     air = ThermalField.of(scenario)
-    tracks, complete = read_states_checked(folder / "flight.mcap")
+    tracks, complete = (tracks, True) if tracks is not None else read_states_checked(folder / "flight.mcap")
     if not complete:
         problems.append("flight.mcap: INCOMPLETE (no summary/footer): the flown states are those before the tear")
     tracks = finite_tracks(tracks, problems)

@@ -1,11 +1,16 @@
 """The fast forms of the flight step's parts (issue 17) against the models they stand for."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from planner.air import ThermalField
 from planner.air_point import point_updraft
 from planner.scenario import Thermal, wind_vector
+from soar.cli import main
+
+RUNS = Path(__file__).resolve().parent.parent / "runs"
 
 
 def spec(ident, at, model, strength, size, top) -> Thermal:
@@ -29,3 +34,16 @@ def test_point_updraft_equals_the_field_bit_for_bit():
         exact = [field.updraft_at(a, b, c) for a, b, c in zip(x.tolist(), y.tolist(), z.tolist())]
         assert [fast(a, b, c) for a, b, c in zip(x.tolist(), y.tolist(), z.tolist())] == exact
         assert point_updraft(field) is fast                      # compiled once per field
+
+
+def test_report_from_the_flight_in_memory_equals_the_report_read_back_from_the_mcap(tmp_path):
+    """soar fly builds its report from the records it has just flown; soar report on the folder reads the MCAP
+    back: the two reports are the same, text and pictures."""
+    out = tmp_path / "s1"
+    assert main(["fly", str(RUNS / "thesis" / "s1.toml"), "-o", str(out), "--rerun", "off"]) == 0
+    from_memory = {p.name: p.read_bytes() for p in out.glob("report*")}
+    for path in out.glob("report*"):
+        path.unlink()
+    assert main(["report", str(out)]) == 0
+    assert {p.name: p.read_bytes() for p in out.glob("report*")} == from_memory
+    assert len(from_memory) >= 4                                  # md, html, map and a height picture per glider
