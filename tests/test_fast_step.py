@@ -4,11 +4,15 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import orjson
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
 
 from planner.air import ThermalField
 from planner.air_point import point_updraft
 from planner.scenario import Thermal, wind_vector
 from soar.cli import main
+from soar.record.mcap_log import MessageAppender
 
 RUNS = Path(__file__).resolve().parent.parent / "runs"
 
@@ -47,3 +51,33 @@ def test_report_from_the_flight_in_memory_equals_the_report_read_back_from_the_m
     assert main(["report", str(out)]) == 0
     assert {p.name: p.read_bytes() for p in out.glob("report*")} == from_memory
     assert len(from_memory) >= 4                                  # md, html, map and a height picture per glider
+
+
+def _mcap_bytes(path: Path, fast: bool) -> bytes:
+    """A file of 3000 messages on three channels over several chunks, out of time order now and then, written
+    through MessageAppender or through mcap's own Writer.add_message."""
+    rng = np.random.default_rng(3)
+    with open(path, "wb") as f:
+        writer = Writer(f, chunk_size=4096, compression=CompressionType.ZSTD)
+        writer.start(profile="", library="test")
+        schema = writer.register_schema("s", "jsonschema", b"{}")
+        channels = [writer.register_channel(f"/c{k}", "json", schema) for k in range(3)]
+        appender = MessageAppender(writer, 4096)
+        for k in range(3000):
+            channel, t = channels[k % 3], int(k * 1e8) + int(rng.integers(0, 3e8))
+            data = orjson.dumps({"k": k, "x": float(rng.normal()), "pad": "x" * int(rng.integers(0, 300))})
+            if fast:
+                appender.add(channel, t, data)
+            else:
+                writer.add_message(channel, log_time=t, data=data, publish_time=t)
+        writer.finish()
+    return path.read_bytes()
+
+
+def test_message_appender_writes_what_the_mcap_writer_writes(tmp_path):
+    fast, reference = _mcap_bytes(tmp_path / "fast.mcap", True), _mcap_bytes(tmp_path / "ref.mcap", False)
+    assert fast == reference
+    with open(tmp_path / "fast.mcap", "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        assert sum(reader.get_summary().statistics.channel_message_counts.values()) == 3000
+        assert len(list(reader.iter_messages(topics=["/c1"]))) == 1000

@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import contextlib
 import math
+import struct
 from importlib.metadata import version
 from pathlib import Path
 
 import orjson
+from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 
 from planner.plans import Plan, plan_json
@@ -25,7 +27,55 @@ from soar.record.common import PlannedHeight, event_text, planned_route_3d, ther
 from soar.record.schemas import SCHEMAS, schema_bytes
 
 CHUNK_BYTES = 256 * 1024
+RECORD_TOPICS = (("state", "coopsoar.GliderState"), ("energy", "coopsoar.Energy"), ("pose", "foxglove.PoseInFrame"),
+                 ("tf", "foxglove.FrameTransform"), ("fix", "foxglove.LocationFix"))
+MODE_NAMES = {mode.value: mode.name.lower() for mode in Mode}
+NO_COVARIANCE = [0.0] * 9
 LOG_LEVEL = {"landed_out": 4, "diverged": 5, "timeout": 4, "interest_point_missed": 3}
+
+
+class MessageAppender:
+    """``Writer.add_message`` for the flight loop, writing the same bytes (a test compares whole files): a message
+    record packed in one ``struct.pack`` into the writer's current chunk, with the chunk's index and the file's
+    statistics kept as the writer keeps them. Why: ``add_message`` builds a record object and writes it field by
+    field through five method calls, which made it most of the recorder's time (five messages per record).
+    It reaches into the writer's private chunk builder and statistics (mcap 1.x, pinned in pyproject)."""
+
+    HEADER = struct.Struct("<BQHIQQ")          # opcode, record length, channel, sequence, log time, publish time
+
+    def __init__(self, writer: Writer, chunk_size: int):
+        self.writer, self.chunk_size = writer, chunk_size
+        self.chunk = writer._Writer__chunk_builder
+        self.statistics = writer._Writer__statistics
+        self.finalize = writer._Writer__finalize_chunk
+
+    def add(self, channel_id: int, time_ns: int, data: bytes) -> None:
+        """One message at ``time_ns`` (log and publish time alike), sequence 0."""
+        stats, chunk = self.statistics, self.chunk
+        if stats.message_count == 0:
+            stats.message_start_time = time_ns
+        elif time_ns < stats.message_start_time:
+            stats.message_start_time = time_ns
+        if time_ns > stats.message_end_time:
+            stats.message_end_time = time_ns
+        stats.channel_message_counts[channel_id] += 1
+        stats.message_count += 1
+        if chunk.num_messages == 0:
+            chunk.message_start_time = time_ns
+        elif time_ns < chunk.message_start_time:
+            chunk.message_start_time = time_ns
+        if time_ns > chunk.message_end_time:
+            chunk.message_end_time = time_ns
+        buffer = chunk.record_writer._buffer
+        index = chunk.message_indices.get(channel_id)
+        if not index:
+            index = chunk.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+        index.records.append((time_ns, buffer.tell()))
+        chunk.num_messages += 1
+        buffer.write(self.HEADER.pack(5, 22 + len(data), channel_id, 0, time_ns, time_ns))
+        buffer.write(data)
+        if buffer.tell() > self.chunk_size:
+            self.finalize()
 
 
 def ns(t: float) -> int:
@@ -58,10 +108,12 @@ class McapRecorder:
             self._file = open(self.path, "wb")
             self.writer = Writer(self._file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
             self.writer.start(profile="", library=f"coopsoar {version('coopsoar')}")
+            self._append = MessageAppender(self.writer, CHUNK_BYTES).add
         try:                                      # a failure or a signal during set-up still closes the file
             self.schemas = {name: self.writer.register_schema(name, "jsonschema", schema_bytes(name))
                             for name in SCHEMAS}
             self.channels: dict[str, int] = {}
+            self.glider_channels: dict[str, tuple[int, ...]] = {}
             self.planned = PlannedHeight(scenario, plan)
             self._metadata(scenario, seed, scenario_file, plan)
             self._scene(scenario, plan, air)
@@ -120,26 +172,40 @@ class McapRecorder:
 
     # --- per step ------------------------------------------------------------------------------------
     def record(self, glider: str, record: FlightRecord) -> None:
+        """The five messages of one record (state, energy, pose, tf, fix), each encoded once with orjson and
+        appended with ``MessageAppender``; the time stamp and the position are built once for all."""
+        state_ch, energy_ch, pose_ch, tf_ch, fix_ch = self.glider_channels.get(glider) or self._glider(glider)
         state = record._asdict()
-        t = state["t"]
+        t = record.t
         state["mode_code"] = record.mode
-        state["mode"] = Mode(record.mode).name.lower()
+        state["mode"] = MODE_NAMES[record.mode]
         s, predicted = self.planned.at(glider, record.s_m)
+        flown = self.planned.start[glider] - record.height_m
+        position = {"x": record.x, "y": record.y, "z": record.height_m}
+        rotation = attitude_quaternion(record.heading_rad, record.pitch_rad, record.bank_rad)
+        n = ns(t)
+        time_stamp = {"sec": n // 1_000_000_000, "nsec": n % 1_000_000_000}
+        dumps, append = orjson.dumps, self._append
+        try:
+            append(state_ch, n, dumps(state))
+            append(energy_ch, n, dumps({"t": t, "s_m": s, "predicted_height_loss_m": predicted,
+                                        "flown_height_loss_m": flown, "error_m": flown - predicted}))
+            append(pose_ch, n, dumps({"timestamp": time_stamp, "frame_id": "world",
+                                      "pose": {"position": position, "orientation": rotation}}))
+            append(tf_ch, n, dumps({"timestamp": time_stamp, "parent_frame_id": "world", "child_frame_id": glider,
+                                    "translation": position, "rotation": rotation}))
+            append(fix_ch, n, dumps({"timestamp": time_stamp, "frame_id": glider, "latitude": record.lat_deg,
+                                     "longitude": record.lon_deg, "altitude": record.height_m,
+                                     "position_covariance": NO_COVARIANCE, "position_covariance_type": 0}))
+        except OSError as exc:            # a full disk: name the file
+            raise OSError(exc.errno, exc.strerror or str(exc), str(self.path)) from None
+
+    def _glider(self, glider: str) -> tuple[int, ...]:
+        """The channel ids of a glider's per-record topics, registered at its first record."""
         base = f"/glider/{glider}/"
-        self._write(base + "state", "coopsoar.GliderState", t, state)
-        flown = self.planned.start[glider] - state["height_m"]
-        self._write(base + "energy", "coopsoar.Energy", t, {"t": t, "s_m": s, "predicted_height_loss_m": predicted,
-                                                           "flown_height_loss_m": flown, "error_m": flown - predicted})
-        position = {"x": state["x"], "y": state["y"], "z": state["height_m"]}
-        rotation = attitude_quaternion(state["heading_rad"], state["pitch_rad"], state["bank_rad"])
-        self._write(base + "pose", "foxglove.PoseInFrame", t, {"timestamp": stamp(t), "frame_id": "world",
-                                                              "pose": {"position": position, "orientation": rotation}})
-        self._write(base + "tf", "foxglove.FrameTransform", t, {"timestamp": stamp(t), "parent_frame_id": "world",
-                                                               "child_frame_id": glider, "translation": position,
-                                                               "rotation": rotation})
-        self._write(base + "fix", "foxglove.LocationFix", t, {
-            "timestamp": stamp(t), "frame_id": glider, "latitude": state["lat_deg"], "longitude": state["lon_deg"],
-            "altitude": state["height_m"], "position_covariance": [0.0] * 9, "position_covariance_type": 0})
+        ids = tuple(self._channel(base + topic, schema) for topic, schema in RECORD_TOPICS)
+        self.glider_channels[glider] = ids
+        return ids
 
     def event(self, glider: str, event: dict) -> None:
         text = event_text(event)
