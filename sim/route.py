@@ -40,12 +40,13 @@ class RouteTracker:
 
     @staticmethod
     def _polynomials(curve: PHQuintic):
-        """Power-basis coefficients (highest first, plain Python numbers) of r(t), r'(t), r''(t) and of the arc
-        length s(t): the projection runs every control step, where numpy's per-call cost would dominate."""
+        """Power-basis coefficients (highest first, plain Python numbers, each list padded with leading zeros to
+        six for ``_horner``) of r(t), r'(t), r''(t) and of the arc length s(t): the projection runs every control
+        step, where numpy's per-call cost would dominate."""
         t = np.linspace(0.0, 1.0, 6)
         r = np.polyfit(t, curve.point(t), 5)
         s = np.polyfit(t, curve.arc_length_at(t), 5)
-        return (r.tolist(), np.polyder(r).tolist(), np.polyder(r, 2).tolist(), s.tolist())
+        return (r.tolist(), [0.0] + np.polyder(r).tolist(), [0.0, 0.0] + np.polyder(r, 2).tolist(), s.tolist())
 
     def project(self, p: complex, leg: int, t: float, cold: bool = False) -> Projection:
         """Nearest point to p, searching this leg from t (warm start) and moving on to the next leg when the
@@ -101,7 +102,6 @@ class RouteTracker:
 
 
 def _horner(coefficients: list, t: float):
-    value = 0.0
-    for c in coefficients:
-        value = value * t + c
-    return value
+    """The polynomial of six coefficients (highest first) at t, unrolled (the projection's inner loop)."""
+    c0, c1, c2, c3, c4, c5 = coefficients
+    return ((((c0 * t + c1) * t + c2) * t + c3) * t + c4) * t + c5
