@@ -55,20 +55,21 @@ class RouteTracker:
         while True:
             if cold:
                 t = self._coarse(p, leg, t)
-            t = self._newton(p, leg, t)
+            t, known = self._newton(p, leg, t)
             if t >= 1.0 and leg + 1 < len(self.legs):
                 leg, t = leg + 1, 0.0
                 continue
             break
-        return self._projection(p, leg, t)
+        return self._projection(p, leg, t, known)
 
     def _coarse(self, p: complex, leg: int, t: float) -> float:
         grid = np.linspace(t, 1.0, 129)
         return float(grid[np.argmin(np.abs(np.polyval(self._coeffs[leg][0], grid) - p))])
 
-    def _newton(self, p: complex, leg: int, t: float) -> float:
+    def _newton(self, p: complex, leg: int, t: float) -> tuple[float, tuple | None]:
         """Newton on d/dt |r(t) - p|^2 / 2 = 0, steps limited to MAX_NEWTON_STEP and kept only while they bring
-        the curve closer (far from the path the objective is not convex)."""
+        the curve closer (far from the path the objective is not convex). Returns t and, when the last
+        iteration evaluated them there (the usual ending), r(t), r'(t), r''(t), which the projection reuses."""
         r, d1, d2, _ = self._coeffs[leg]
         q = _horner(r, t)
         for _ in range(8):
@@ -79,21 +80,21 @@ class RouteTracker:
             step = -MAX_NEWTON_STEP if -MAX_NEWTON_STEP > step else step      # min(max(...)) written out
             step = MAX_NEWTON_STEP if MAX_NEWTON_STEP < step else step
             if abs(step) < 1e-9:
-                return t
+                return t, (q, v, a)
             t_new = t - step
             t_new = 0.0 if 0.0 > t_new else t_new
             t_new = 1.0 if 1.0 < t_new else t_new
             q_new = _horner(r, t_new)
             if abs(q_new - p) > abs(q - p) + 1e-9:
-                return t
+                return t, (q, v, a)
             if abs(t_new - t) < 1e-10:
-                return t_new
+                return t_new, None
             t, q = t_new, q_new
-        return t
+        return t, None
 
-    def _projection(self, p: complex, leg: int, t: float) -> Projection:
+    def _projection(self, p: complex, leg: int, t: float, known: tuple | None = None) -> Projection:
         r, d1, d2, s = self._coeffs[leg]
-        point, velocity, acceleration = _horner(r, t), _horner(d1, t), _horner(d2, t)
+        point, velocity, acceleration = known or (_horner(r, t), _horner(d1, t), _horner(d2, t))
         speed = abs(velocity)
         tangent = velocity / speed
         cross = (tangent.conjugate() * (p - point)).imag              # positive: p lies to the left
