@@ -192,7 +192,8 @@ def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField,
     W = air.updraft(X, Y, np.full_like(X, z))
     fig, ax = plt.subplots(figsize=(10, 7))
     limit = max(float(np.abs(W).max()), 0.1)
-    image = ax.pcolormesh(X, Y, W, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto", alpha=0.6)
+    image = ax.imshow(W, extent=(lo[0], hi[0], lo[1], hi[1]), origin="lower", cmap="RdBu_r", vmin=-limit,
+                      vmax=limit, alpha=0.6, interpolation="nearest")   # a regular grid: an image, 10x pcolormesh's speed
     fig.colorbar(image, ax=ax, label=f"updraft at {z:.0f} m [m/s]")
     for k, g in enumerate(plan.routes.gliders):
         route = planned_route_3d(g, PlanEnergyModel(scenario, g), 0.0)
