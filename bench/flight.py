@@ -5,9 +5,10 @@ goes, measured in one run:
     python bench/flight.py [SCENARIO]        (default runs/thesis/s1.toml)
 
 The per-part table comes from a second, instrumented flight of the same mission: each part's methods are wrapped
-in a timer for that flight only (the timer's own cost, calibrated here, is taken off each call), and "rest" is the
-uninstrumented step less the parts. Bare JSBSim is measured before and after the harness and the faster kept, so
-that a burst of load from elsewhere on the machine does not flatter the ratio.
+in a timer for that flight only, and "rest" is that flight's wall time less the parts and less the wrappers' own
+cost outside their timers (calibrated here), so the table adds up within one flight and a change of load on the
+shared machine between the two flights does not end up in "rest". Bare JSBSim is measured before and after the
+harness and the faster kept, so that a burst of load from elsewhere on the machine does not flatter the ratio.
 """
 from __future__ import annotations
 
@@ -64,51 +65,49 @@ def fly_recorded(scenario_path: Path, scenario, plan, air, folder: Path) -> floa
     return time.perf_counter() - started
 
 
-def _timer_cost() -> float:
-    """Seconds a timing wrapper adds to one call (subtracted from every wrapped call)."""
-    totals = [0.0]
-
-    def timed():
+def _timed(label: str, method, seconds: dict, calls: dict):
+    """``method`` with its time and calls added to ``seconds[label]`` and ``calls[label]``."""
+    def timed(*args, **kwargs):
         started = time.perf_counter()
-        totals[0] += time.perf_counter() - started
+        try:
+            return method(*args, **kwargs)
+        finally:
+            seconds[label] += time.perf_counter() - started
+            calls[label] += 1
+    return timed
 
-    n = 200_000
+
+def _timer_cost() -> float:
+    """Seconds a timing wrapper adds to one call outside the interval it measures (a wrapped no-op's call less
+    what its timer measured)."""
+    seconds, calls, n = {"noop": 0.0}, {"noop": 0}, 200_000
+    noop = _timed("noop", lambda: None, seconds, calls)
     started = time.perf_counter()
     for _ in range(n):
-        timed()
-    return (time.perf_counter() - started) / n - totals[0] / n
+        noop()
+    return (time.perf_counter() - started - seconds["noop"]) / n
 
 
-def instrumented(scenario_path: Path, scenario, plan, air, folder: Path) -> tuple[dict, dict]:
-    """(seconds, calls) per part over a second flight with every part's methods wrapped in a timer."""
+def instrumented(scenario_path: Path, scenario, plan, air, folder: Path) -> tuple[dict, dict, float]:
+    """(seconds, calls) per part over a second flight with every part's methods wrapped in a timer, and that
+    flight's wall seconds."""
     seconds = {label: 0.0 for label, _ in PARTS}
     calls = {label: 0 for label, _ in PARTS}
     saved = []
-
-    def wrap(label, method):
-        def timed(*args, **kwargs):
-            started = time.perf_counter()
-            try:
-                return method(*args, **kwargs)
-            finally:
-                seconds[label] += time.perf_counter() - started
-                calls[label] += 1
-        return timed
-
-    def wrap_compiled(label, compile_):
-        return lambda field: wrap(label, compile_(field))
-
     for label, methods in PARTS:
         for owner, name in methods:
-            saved.append((owner, name, owner.__dict__[name]))
-            timed = wrap_compiled if owner is sim.flight else wrap
-            setattr(owner, name, timed(label, owner.__dict__[name]))
+            method = owner.__dict__[name]
+            saved.append((owner, name, method))
+            if owner is sim.flight:                 # the field: time the function point_updraft compiles
+                setattr(owner, name, lambda field, m=method, k=label: _timed(k, m(field), seconds, calls))
+            else:
+                setattr(owner, name, _timed(label, method, seconds, calls))
     try:
-        fly_recorded(scenario_path, scenario, plan, air, folder)
+        wall = fly_recorded(scenario_path, scenario, plan, air, folder)
     finally:
         for owner, name, method in saved:
             setattr(owner, name, method)
-    return seconds, calls
+    return seconds, calls, wall
 
 
 def main() -> None:
@@ -121,7 +120,7 @@ def main() -> None:
         bare = bare_rate(scenario.aircraft)
         wall = fly_recorded(scenario_path, scenario, plan, air, Path(folder))
         bare = max(bare, bare_rate(scenario.aircraft))
-        seconds, calls = instrumented(scenario_path, scenario, plan, air, Path(folder))
+        seconds, calls, timed_wall = instrumented(scenario_path, scenario, plan, air, Path(folder))
     steps = calls[PARTS[0][0]]
     harness = steps / wall
     overhead = _timer_cost()
@@ -135,15 +134,13 @@ def main() -> None:
     print(f"\nratio harness / bare: {harness / bare:.2f} (target >= 0.5)\n")
     print("| part | calls per step | us per call | us per step |")
     print("|---|---|---|---|")
-    parts_total = 0.0
     for label, _ in PARTS:
-        net = max(seconds[label] - calls[label] * overhead, 0.0)
-        parts_total += net
-        per_call = 1e6 * net / calls[label] if calls[label] else 0.0
-        print(f"| {label} | {calls[label] / steps:.3f} | {per_call:.2f} | {1e6 * net / steps:.2f} |")
-    rest = wall - parts_total
+        per_call = 1e6 * seconds[label] / calls[label] if calls[label] else 0.0
+        print(f"| {label} | {calls[label] / steps:.3f} | {per_call:.2f} | {1e6 * seconds[label] / steps:.2f} |")
+    step = timed_wall - sum(calls.values()) * overhead
+    rest = step - sum(seconds.values())
     print(f"| rest (state, geodesy, guidance law, modes, bookkeeping) | 1 | | {1e6 * rest / steps:.2f} |")
-    print(f"| whole harness step | | | {1e6 * wall / steps:.2f} |")
+    print(f"| whole step of the instrumented flight, wrappers' cost taken off | | | {1e6 * step / steps:.2f} |")
 
 
 if __name__ == "__main__":
