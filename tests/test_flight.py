@@ -61,6 +61,30 @@ def test_thermals_are_climbed_and_left(thesis_flight):
             assert thermal["left_because"] == "gain"
 
 
+#: main's flights before issue 17 made the step cheaper: (final height m, cross-track RMS m, largest airspeed error
+#: m/s) per glider of s1-s3. The step's speed-ups keep the flight bit for bit; these tolerances (a few cm, a few
+#: mm/s: floating-point noise grown over a flight, and no more) are what any later change to the step is held to.
+FLIGHT_BEFORE_ISSUE_17 = {
+    "s1": {"g1": (152.9520633731285, 0.34186462156774816, 0.6481651892176288),
+           "g2": (134.47498185668846, 0.37608373183088967, 0.7366288633261195)},
+    "s2": {"g1": (155.35253652649317, 0.4359958810206654, 0.9181414236337915),
+           "g2": (134.47498185668846, 0.37608373183088967, 0.7366288633261195)},
+    "s3": {"g1": (158.66442574187894, 0.21654754534933912, 0.6143977488124186),
+           "g2": (121.48458292731196, 0.315436375212191, 0.6928956602603389)},
+}
+HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS = 0.05, 0.01, 0.005
+
+
+def test_the_flight_is_todays_within_the_stated_tolerances(thesis_flight):
+    _, summary, _ = thesis_flight
+    before = FLIGHT_BEFORE_ISSUE_17[summary["scenario"]]
+    for glider in summary["gliders"]:
+        height, cross_track, airspeed = before[glider["id"]]
+        assert glider["final_height_m"] == pytest.approx(height, abs=HEIGHT_TOLERANCE_M)
+        assert glider["cross_track_rms_m"] == pytest.approx(cross_track, abs=CROSS_TRACK_TOLERANCE_M)
+        assert glider["airspeed_error_max_mps"] == pytest.approx(airspeed, abs=AIRSPEED_TOLERANCE_MPS)
+
+
 def test_allen_thermal_of_w_star_2_5_gives_the_planned_gain(tmp_path_factory):
     code, summary, _ = fly(tmp_path_factory, RUNS / "checks" / "one_thermal.toml")
     glider = summary["gliders"][0]
