@@ -61,16 +61,17 @@ def test_thermals_are_climbed_and_left(thesis_flight):
             assert thermal["left_because"] == "gain"
 
 
-#: main's flights before issue 17 made the step cheaper: (final height m, cross-track RMS m, largest airspeed error
-#: m/s) per glider of s1-s3. The step's speed-ups keep the flight bit for bit; these tolerances (a few cm, a few
-#: mm/s: floating-point noise grown over a flight, and no more) are what any later change to the step is held to.
+#: main's flights before issue 17 made the step cheaper (at b8a50ca, with issue 13's sensors and centring): (final
+#: height m, cross-track RMS m, largest airspeed error m/s) per glider of s1-s3. The step's speed-ups keep the
+#: flight bit for bit; these tolerances (a few cm, a few mm/s: floating-point noise grown over a flight, and no
+#: more) are what any later change to the step is held to.
 FLIGHT_BEFORE_ISSUE_17 = {
-    "s1": {"g1": (152.9520633731285, 0.34186462156774816, 0.6481651892176288),
-           "g2": (134.47498185668846, 0.37608373183088967, 0.7366288633261195)},
-    "s2": {"g1": (155.35253652649317, 0.4359958810206654, 0.9181414236337915),
-           "g2": (134.47498185668846, 0.37608373183088967, 0.7366288633261195)},
-    "s3": {"g1": (158.66442574187894, 0.21654754534933912, 0.6143977488124186),
-           "g2": (121.48458292731196, 0.315436375212191, 0.6928956602603389)},
+    "s1": {"g1": (137.91341439709709, 0.4235257098887232, 0.21790638343845536),
+           "g2": (134.7395149453291, 0.43590511653224884, 0.4268877928774657)},
+    "s2": {"g1": (140.25430902839452, 0.5037544965678457, 0.4325705987543067),
+           "g2": (134.7395149453291, 0.43590511653224884, 0.4268877928774657)},
+    "s3": {"g1": (160.31625182320434, 0.3360321270635986, 0.21556853123969866),
+           "g2": (123.37049775105189, 0.4045820816709147, 0.21838683446612706)},
 }
 HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS = 0.05, 0.01, 0.005
 
