@@ -3,7 +3,7 @@ aircraft, found by Newton's method on the polynomial, with arc length along the 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -11,10 +11,10 @@ from planner.ph.quintic import PHQuintic
 from planner.routes import GliderRoute
 
 
-@dataclass(frozen=True)
-class Projection:
+class Projection(NamedTuple):
     """Nearest point of the route: leg index, curve parameter, arc length s along the route, the point, unit
-    tangent (complex), curvature, and the signed cross-track error (positive: aircraft left of the path)."""
+    tangent (complex), curvature, and the signed cross-track error (positive: aircraft left of the path). A named
+    tuple: one is built at every guidance step, and a frozen dataclass costs several times more to build."""
 
     leg: int
     t: float
@@ -40,12 +40,13 @@ class RouteTracker:
 
     @staticmethod
     def _polynomials(curve: PHQuintic):
-        """Power-basis coefficients (highest first, plain Python numbers) of r(t), r'(t), r''(t) and of the arc
-        length s(t): the projection runs every control step, where numpy's per-call cost would dominate."""
+        """Power-basis coefficients (highest first, plain Python numbers, each list padded with leading zeros to
+        six for ``_horner``) of r(t), r'(t), r''(t) and of the arc length s(t): the projection runs every control
+        step, where numpy's per-call cost would dominate."""
         t = np.linspace(0.0, 1.0, 6)
         r = np.polyfit(t, curve.point(t), 5)
         s = np.polyfit(t, curve.arc_length_at(t), 5)
-        return (r.tolist(), np.polyder(r).tolist(), np.polyder(r, 2).tolist(), s.tolist())
+        return (r.tolist(), [0.0] + np.polyder(r).tolist(), [0.0, 0.0] + np.polyder(r, 2).tolist(), s.tolist())
 
     def project(self, p: complex, leg: int, t: float, cold: bool = False) -> Projection:
         """Nearest point to p, searching this leg from t (warm start) and moving on to the next leg when the
@@ -54,20 +55,21 @@ class RouteTracker:
         while True:
             if cold:
                 t = self._coarse(p, leg, t)
-            t = self._newton(p, leg, t)
+            t, known = self._newton(p, leg, t)
             if t >= 1.0 and leg + 1 < len(self.legs):
                 leg, t = leg + 1, 0.0
                 continue
             break
-        return self._projection(p, leg, t)
+        return self._projection(p, leg, t, known)
 
     def _coarse(self, p: complex, leg: int, t: float) -> float:
         grid = np.linspace(t, 1.0, 129)
         return float(grid[np.argmin(np.abs(np.polyval(self._coeffs[leg][0], grid) - p))])
 
-    def _newton(self, p: complex, leg: int, t: float) -> float:
+    def _newton(self, p: complex, leg: int, t: float) -> tuple[float, tuple | None]:
         """Newton on d/dt |r(t) - p|^2 / 2 = 0, steps limited to MAX_NEWTON_STEP and kept only while they bring
-        the curve closer (far from the path the objective is not convex)."""
+        the curve closer (far from the path the objective is not convex). Returns t and, when the last
+        iteration evaluated them there (the usual ending), r(t), r'(t), r''(t), which the projection reuses."""
         r, d1, d2, _ = self._coeffs[leg]
         q = _horner(r, t)
         for _ in range(8):
@@ -75,21 +77,24 @@ class RouteTracker:
             f = ((q - p) * v.conjugate()).real
             df = abs(v) ** 2 + ((q - p) * a.conjugate()).real
             step = f / df if df > 0 else f / (abs(v) ** 2 + 1e-12)
-            step = min(max(step, -MAX_NEWTON_STEP), MAX_NEWTON_STEP)
+            step = -MAX_NEWTON_STEP if -MAX_NEWTON_STEP > step else step      # min(max(...)) written out
+            step = MAX_NEWTON_STEP if MAX_NEWTON_STEP < step else step
             if abs(step) < 1e-9:
-                return t
-            t_new = min(max(t - step, 0.0), 1.0)
+                return t, (q, v, a)
+            t_new = t - step
+            t_new = 0.0 if 0.0 > t_new else t_new
+            t_new = 1.0 if 1.0 < t_new else t_new
             q_new = _horner(r, t_new)
             if abs(q_new - p) > abs(q - p) + 1e-9:
-                return t
+                return t, (q, v, a)
             if abs(t_new - t) < 1e-10:
-                return t_new
+                return t_new, None
             t, q = t_new, q_new
-        return t
+        return t, None
 
-    def _projection(self, p: complex, leg: int, t: float) -> Projection:
+    def _projection(self, p: complex, leg: int, t: float, known: tuple | None = None) -> Projection:
         r, d1, d2, s = self._coeffs[leg]
-        point, velocity, acceleration = _horner(r, t), _horner(d1, t), _horner(d2, t)
+        point, velocity, acceleration = known or (_horner(r, t), _horner(d1, t), _horner(d2, t))
         speed = abs(velocity)
         tangent = velocity / speed
         cross = (tangent.conjugate() * (p - point)).imag              # positive: p lies to the left
@@ -98,7 +103,6 @@ class RouteTracker:
 
 
 def _horner(coefficients: list, t: float):
-    value = 0.0
-    for c in coefficients:
-        value = value * t + c
-    return value
+    """The polynomial of six coefficients (highest first) at t, unrolled (the projection's inner loop)."""
+    c0, c1, c2, c3, c4, c5 = coefficients
+    return ((((c0 * t + c1) * t + c2) * t + c3) * t + c4) * t + c5

@@ -61,6 +61,31 @@ def test_thermals_are_climbed_and_left(thesis_flight):
             assert thermal["left_because"] == "gain"
 
 
+#: main's flights before issue 17 made the step cheaper (at b8a50ca, with issue 13's sensors and centring): (final
+#: height m, cross-track RMS m, largest airspeed error m/s) per glider of s1-s3. The step's speed-ups keep the
+#: flight bit for bit; these tolerances (a few cm, a few mm/s: floating-point noise grown over a flight, and no
+#: more) are what any later change to the step is held to.
+FLIGHT_BEFORE_ISSUE_17 = {
+    "s1": {"g1": (137.91341439709709, 0.4235257098887232, 0.21790638343845536),
+           "g2": (134.7395149453291, 0.43590511653224884, 0.4268877928774657)},
+    "s2": {"g1": (140.25430902839452, 0.5037544965678457, 0.4325705987543067),
+           "g2": (134.7395149453291, 0.43590511653224884, 0.4268877928774657)},
+    "s3": {"g1": (160.31625182320434, 0.3360321270635986, 0.21556853123969866),
+           "g2": (123.37049775105189, 0.4045820816709147, 0.21838683446612706)},
+}
+HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS = 0.05, 0.01, 0.005
+
+
+def test_the_flight_is_todays_within_the_stated_tolerances(thesis_flight):
+    _, summary, _ = thesis_flight
+    before = FLIGHT_BEFORE_ISSUE_17[summary["scenario"]]
+    for glider in summary["gliders"]:
+        height, cross_track, airspeed = before[glider["id"]]
+        assert glider["final_height_m"] == pytest.approx(height, abs=HEIGHT_TOLERANCE_M)
+        assert glider["cross_track_rms_m"] == pytest.approx(cross_track, abs=CROSS_TRACK_TOLERANCE_M)
+        assert glider["airspeed_error_max_mps"] == pytest.approx(airspeed, abs=AIRSPEED_TOLERANCE_MPS)
+
+
 def test_allen_thermal_of_w_star_2_5_gives_the_planned_gain(tmp_path_factory):
     code, summary, _ = fly(tmp_path_factory, RUNS / "checks" / "one_thermal.toml")
     glider = summary["gliders"][0]

@@ -1,0 +1,83 @@
+"""The fast forms of the flight step's parts (issue 17) against the models they stand for."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import orjson
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from planner.air import ThermalField
+from planner.air_point import point_updraft
+from planner.scenario import Thermal, wind_vector
+from soar.cli import main
+from soar.record.mcap_log import MessageAppender
+
+RUNS = Path(__file__).resolve().parent.parent / "runs"
+
+
+def spec(ident, at, model, strength, size, top) -> Thermal:
+    return Thermal(ident, at, 0.0, None, model, strength, size, top)
+
+
+def test_point_updraft_equals_the_field_bit_for_bit():
+    """The compiled one-point field gives exactly what ThermalField.updraft_at gives, on every model, with wind,
+    environmental sink and uniform sink, above and below the mixing layer, in and out of the cores."""
+    rng = np.random.default_rng(17)
+    specs = [spec("a", (0.0, 0.0), "allen", 2.5, 1200.0, 1200.0),
+             spec("b", (700.0, 300.0), "gaussian", 3.0, 60.0, 900.0),
+             spec("c", (-400.0, 600.0), "allen", 1.8, 900.0, 900.0),
+             spec("d", (300.0, -200.0), "allen", 1.2, 2500.0, 2500.0)]
+    fields = (ThermalField(specs, wind_vector(200.0, 3.0), 0.2, 4000.0 ** 2), ThermalField(specs[:1]),
+              ThermalField(specs[1:2], sink_mps=0.3), ThermalField(specs[3:], wind_vector(45.0, 6.0)),
+              ThermalField([]), ThermalField([], sink_mps=0.5))
+    for field in fields:
+        fast = point_updraft(field)
+        x, y, z = rng.uniform(-900, 1500, 4000), rng.uniform(-600, 1300, 4000), rng.uniform(-5, 2600, 4000)
+        exact = [field.updraft_at(a, b, c) for a, b, c in zip(x.tolist(), y.tolist(), z.tolist())]
+        assert [fast(a, b, c) for a, b, c in zip(x.tolist(), y.tolist(), z.tolist())] == exact
+        assert point_updraft(field) is fast                      # compiled once per field
+
+
+def test_report_from_the_flight_in_memory_equals_the_report_read_back_from_the_mcap(tmp_path):
+    """soar fly builds its report from the records it has just flown; soar report on the folder reads the MCAP
+    back: the two reports are the same, text and pictures."""
+    out = tmp_path / "s1"
+    assert main(["fly", str(RUNS / "thesis" / "s1.toml"), "-o", str(out), "--rerun", "off"]) == 0
+    from_memory = {p.name: p.read_bytes() for p in out.glob("report*")}
+    for path in out.glob("report*"):
+        path.unlink()
+    assert main(["report", str(out)]) == 0
+    assert {p.name: p.read_bytes() for p in out.glob("report*")} == from_memory
+    assert len(from_memory) >= 4                                  # md, html, map and a height picture per glider
+
+
+def _mcap_bytes(path: Path, fast: bool) -> bytes:
+    """A file of 3000 messages on three channels over several chunks, out of time order now and then, written
+    through MessageAppender or through mcap's own Writer.add_message."""
+    rng = np.random.default_rng(3)
+    with open(path, "wb") as f:
+        writer = Writer(f, chunk_size=4096, compression=CompressionType.ZSTD)
+        writer.start(profile="", library="test")
+        schema = writer.register_schema("s", "jsonschema", b"{}")
+        channels = [writer.register_channel(f"/c{k}", "json", schema) for k in range(3)]
+        appender = MessageAppender(writer, 4096)
+        for k in range(3000):
+            channel, t = channels[k % 3], int(k * 1e8) + int(rng.integers(0, 3e8))
+            data = orjson.dumps({"k": k, "x": float(rng.normal()), "pad": "x" * int(rng.integers(0, 300))})
+            if fast:
+                appender.add(channel, t, data)
+            else:
+                writer.add_message(channel, log_time=t, data=data, publish_time=t)
+        writer.finish()
+    return path.read_bytes()
+
+
+def test_message_appender_writes_what_the_mcap_writer_writes(tmp_path):
+    fast, reference = _mcap_bytes(tmp_path / "fast.mcap", True), _mcap_bytes(tmp_path / "ref.mcap", False)
+    assert fast == reference
+    with open(tmp_path / "fast.mcap", "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        assert sum(reader.get_summary().statistics.channel_message_counts.values()) == 3000
+        assert len(list(reader.iter_messages(topics=["/c1"]))) == 1000
