@@ -195,12 +195,12 @@ class Pilot:
         planned_here = float(np.interp(self.projection.s, *self._profile))
         return route.prediction.arrival_height_m + self.reading.height_m - planned_here
 
-    def follow(self, route: GliderRoute, known: Scenario, version: int) -> None:
-        """Switch to a new route, which starts where the glider is, on its course (replan ``version``)."""
+    def follow(self, route: GliderRoute, known: Scenario, version: int, t: float) -> None:
+        """Switch to a new route, which starts where the glider is, on its course (replan ``version``, at ``t``)."""
         self.plan_version = version
         self._take_route(route, known, ThermalField.of(known))
         for recorder in self.recorders:
-            recorder.route(self.id, self.reading.t, route, version)
+            recorder.route(self.id, t, route, version)
         if self.mode is Mode.CRUISE:
             self.modes.go(Mode.REJOIN)                          # a cold projection onto the new route
 

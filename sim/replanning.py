@@ -227,7 +227,7 @@ class Replanner:
         for p in pilots:
             route = plan.route(p.id)
             before = p.remaining_sequence()
-            p.follow(route, problem, len(self.versions) - 1)
+            p.follow(route, problem, len(self.versions) - 1, t)
             arrival = route.prediction.arrival_height_m if route.prediction is not None else None
             entry = Replan(t, trigger, p.id, before, plan.visits.glider(p.id).sequence, arrival, latency,
                            len(self.versions) - 1)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import cmath
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from planner.flight_mechanics import thermalling_radius
@@ -73,7 +74,7 @@ class ThermalForecast:
     """What the autopilot knows of a thermal before it gets there: the forecast's centre at a height, its rise
     rate (how steeply the column leans) and its peak updraft at the entry height."""
 
-    centre_at: object             # height -> complex
+    centre_at: Callable[[float], complex]      # height -> the centre there
     rise_rate_mps: float
     strength_mps: float
 
