@@ -3,15 +3,15 @@ best-known scores, and on a sample against OR-Tools routing and PyVRP with the s
 
     python bench/top.py [--time-limit 10] [--every 1] [--compare 12] [--out results.json]
 
-Each instance becomes a scenario by ``planner.top`` (no thermals) and is solved by ``lns`` for ``--time-limit``
-seconds of search (no patience stop, so the whole limit is used; numba's start-up is not counted); one process,
-one core. ``--every K`` takes every K-th instance of each set (a stratified sample; 1 = all 387). Per set: the
-instances at the best-known score, the mean ratio to it (an instance whose best-known score is 0 counts 1) and
-the mean time to our best. ``--compare N`` also runs, on N instances spread over the sets, OR-Tools (optional
-points as disjunctions with the score as penalty, a distance dimension with per-vehicle capacity = tmax, guided
-local search) and PyVRP (prize-collecting: optional clients with prizes, per-vehicle max_distance), each with
-the same limit; both need integer distances, so legs are rounded to 10^-3 TOP units and every route they return
-is re-checked with exact distances (a route over tmax scores 0). Needs ``pip install -e '.[bench]'``.
+Each instance becomes a VspProblem in TOP units (no thermals; the points ``soar import-top`` keeps) and is solved
+by ``lns`` for ``--time-limit`` seconds of search (no patience stop, so the whole limit is used; numba's start-up
+is not counted); one process, one core. ``--every K`` takes every K-th instance of each set (a stratified sample; 1
+= all 387). Per set: the instances at the best-known score, the mean ratio to it (an instance whose best-known
+score is 0 counts 1) and the mean time to our best. ``--compare N`` also runs, on N instances spread over the sets,
+OR-Tools (optional points as disjunctions with the score as penalty, a distance dimension with per-vehicle capacity
+= tmax, guided local search) and PyVRP (prize-collecting: optional clients with prizes, per-vehicle max_distance),
+each with the same limit; both need integer distances, so legs are rounded to 10^-3 TOP units and every route they
+return is re-checked with exact distances (a route over tmax scores 0). Needs ``pip install -e '.[bench]'``.
 """
 from __future__ import annotations
 
@@ -27,8 +27,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-from planner.scenario import parse_scenario  # noqa: E402
-from planner.top import TopInstance, read_best_known, read_top, scenario_document  # noqa: E402
+from planner.top import TopInstance, read_best_known, read_top  # noqa: E402
 from planner.vsp import lns  # noqa: E402
 from planner.vsp.problem import VspProblem  # noqa: E402
 
@@ -44,8 +43,19 @@ def instances(every: int) -> list[Path]:
     return chosen
 
 
+def top_problem(instance: TopInstance) -> VspProblem:
+    """The instance as a VspProblem in TOP units, exactly (no scenario in between: set 7 starts and ends every
+    route at one depot, which a scenario refuses as a leg shorter than 1 m)."""
+    dist, scores, clients = geometry(instance)
+    goal = len(dist) - 1
+    m = instance.n_vehicles
+    return VspProblem(n_ip=len(clients), delta=np.zeros(len(clients)), dist=dist[np.ix_(clients, clients)],
+                      from_start=np.tile(dist[0, clients], (m, 1)), to_goal=np.tile(dist[clients, goal], (m, 1)),
+                      start_goal=np.full(m, dist[0, goal]), energy=np.full(m, instance.tmax), score=scores[clients])
+
+
 def ours(instance: TopInstance, time_limit: float, seed: int) -> dict:
-    problem = VspProblem.from_scenario(parse_scenario(scenario_document(instance)))
+    problem = top_problem(instance)
     plan = lns.solve(problem, time_limit=time_limit, seed=seed, patience=10**12)
     stats = plan.stats         # a plan without search (no point, or no feasible route at all) has no search stats
     return {"score": plan.total_score, "time_to_best_s": stats.get("time_to_best_s", 0.0),

@@ -2,8 +2,9 @@
 
 Everything here works on two tuples of arrays, so that numba compiles it once (``cache=True``):
 
-* the problem ``P = (dist, from_start, to_goal, start_goal, energy, delta, units, legs)``; ``delta`` is per glider,
-  shape (n_v, n_wp), ``legs`` every leg cost per glider (see ``leg``), and no leg cost is assumed symmetric (every cost is read in the direction flown);
+* the problem ``P = (dist, from_start, to_goal, start_goal, energy, delta, units, legs)``; ``delta`` is per
+  glider, shape (n_v, n_wp), ``legs`` every leg cost of each glider in one table (see ``leg``), and no leg cost
+  is assumed symmetric (every cost is read in the direction flown);
 * a solution ``S = (seq, length, owner, arrive, budget, slack, cost)``: glider g flies ``seq[g, :length[g]]``;
   ``arrive[g, k]`` is the distance flown on reaching position k (k = length is the goal), ``budget[g, k]`` the
   energy available there (the range plus the Delta of the thermals before k) and ``slack[g, k]`` the least
