@@ -40,8 +40,8 @@ from planner.vsp.problem import (
 
 DEFAULT_TIME_LIMIT = 5.0
 CHUNK = 16                 # iterations between two looks at the clock
-TEMPERATURE = 0.5          # a point of the top score is lost with probability e^-2 at first
-RESET_AFTER = 400          # steps without a new best before the search restarts from the best
+TEMPERATURE = 2.0          # a point of the top score is kept with probability e^-0.5 (restarts from the best bound it)
+RESET_AFTER = 1000         # steps without a new best before the search restarts from the best
 CHAIN_EXPANSIONS = 20000   # work allowed to the thermal-chain search of one glider
 
 
