@@ -5,6 +5,8 @@ straight-line VSP estimate.
 
 Rows: the section 3.5 scenarios (2 gliders, 4 interest points, 3 thermals, routes from the dp VSP plan), the
 demo, and larger synthetic teams of 3 gliders with 6 legs each (4 interest points and 1 thermal per glider).
+Then the large survey ``runs/checks/survey-100.toml`` (4 gliders, 100 waypoints) planned as ``soar plan`` does
+(``planner.plan``, solver lns with its defaults, the physical model): the time of VSP and of EPP, separately.
 """
 from __future__ import annotations
 
@@ -62,6 +64,40 @@ def synthetic_row(seed: int) -> tuple:
             sum(r.arc_length_m for r in routes), sum(r.straight_line_m for r in routes), all(r.feasible for r in routes))
 
 
+def survey_row() -> None:
+    """Time ``planner.plan`` on the 100-waypoint survey, EPP (every call of ``plan_routes``) apart from the rest."""
+    import planner
+    import planner.planning as planning
+
+    scenario = load_scenario(ROOT / "runs" / "checks" / "survey-100.toml")
+    epp_times, inner = [], planning.plan_routes
+
+    def timed(*args, **kwargs):
+        started = time.perf_counter()
+        routes = inner(*args, **kwargs)
+        epp_times.append(time.perf_counter() - started)
+        return routes
+
+    planning.plan_routes = timed
+    try:
+        started = time.perf_counter()
+        plan = planner.plan(scenario, "lns")
+        total = time.perf_counter() - started
+    finally:
+        planning.plan_routes = inner
+    routes = plan.routes
+    legs = [len(g.legs) for g in routes.gliders]
+    thermals = {t.id for t in scenario.thermals}
+    at_thermals = [sum(leg.end_id in thermals for leg in g.legs) for g in routes.gliders]
+    print(f"\n{scenario.name}: {len(scenario.gliders)} gliders, {len(scenario.waypoints)} waypoints; "
+          f"visited {len(scenario.interest_points) - len(plan.visits.unvisited)} of {len(scenario.interest_points)} "
+          f"interest points; legs per glider {legs}, thermals per glider {at_thermals}")
+    print(f"  total {total:.1f} s = VSP {total - sum(epp_times):.1f} s + EPP {sum(epp_times):.1f} s "
+          f"({len(epp_times)} EPP round(s): {', '.join(f'{t:.1f}' for t in epp_times)} s; "
+          f"{routes.iterations} SLSQP iterations); feasible {routes.feasible}, "
+          f"energy-feasible {all(g.energy_feasible for g in routes.gliders)}")
+
+
 def main() -> None:
     rows = [scenario_row(ROOT / "runs" / "thesis" / f"s{k}.toml") for k in (1, 2, 3)]
     rows.append(scenario_row(ROOT / "runs" / "demo.toml"))
@@ -72,6 +108,7 @@ def main() -> None:
     for name, gliders, legs, elapsed, iterations, planned, straight, feasible in rows:
         print(f"| {name} | {gliders} | {legs} | {elapsed:.3f} | {iterations} | {planned:.1f} | {straight:.1f} | "
               f"{planned / straight:.4f} | {feasible} |")
+    survey_row()
 
 
 if __name__ == "__main__":

@@ -16,7 +16,8 @@ The optimisation variables are the preimage coefficients w0, w1, w2 (u and v of 
 
 The objective (3.4.7) and the constraints are smooth in the variables and get analytic gradients; SLSQP
 starts from the Hermite interpolants. Gliders share no constraint, so each glider is optimised on its own, which
-gives the same optimum as one joint problem and scales linearly with the team.
+gives the same optimum as one joint problem and scales linearly with the team; likewise a long route splits at its
+thermals into independent programmes (``optimise_route``).
 """
 from __future__ import annotations
 
@@ -42,8 +43,10 @@ SIGMA_MIN_FRACTION = 0.05
 VARIABLE_BOUND = 6.0
 BENDING_SAMPLES = 33             # Simpson's rule for the turn-aware cost's bending energy (odd)
 PENALTY_WEIGHTS = (1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4, 1e5)
-#: (samples per leg, curvature margin) tried in turn, each from the Hermite start, until a route is certified
+#: (samples per leg, curvature margin) tried in turn until a route is certified, each from the least bad route so
+#: far (a warm start), then from the Hermite start
 ATTEMPTS = ((16, 0.01), (48, 0.03), (128, 0.08))
+SPLIT_LEGS = 8                   # a longer route is split at its thermals (``optimise_route``)
 
 
 def compass_to_complex(heading_deg: float) -> complex:
@@ -63,7 +66,7 @@ class RouteProblem:
     ids: tuple[str, ...]
     points: tuple[complex, ...]
     smooth: tuple[bool, ...]
-    start_heading: complex
+    start_heading: complex | None        # None: free (a window of a route that starts after a thermal)
     goal_heading: complex | None
     kappa_max: float
     turn_cost_m2: float = 0.0       # c of the turn-aware cost L + c * integral of kappa^2 ds (0: the thesis's L)
@@ -114,7 +117,7 @@ class _Layout:
 
         for j in range(problem.n_legs):
             if j == 0:
-                w0 = along(problem.start_heading)
+                w0 = free() if problem.start_heading is None else along(problem.start_heading)
             elif problem.smooth[j - 1]:
                 w0 = rows[-1]                         # 3.4.5: w0 of this leg is w2 of the last
             else:
@@ -168,9 +171,12 @@ def _arc_lengths(W: np.ndarray) -> np.ndarray:
 
 
 class _Program:
-    """The nonlinear program of one glider, in units scaled by a length L so that the numbers stay near 1."""
+    """The nonlinear program of one glider (or of one window of its route, ``optimise_route``), in units scaled by
+    a length L so that the numbers stay near 1 (``scale``: L, by default the longest chord; ``start``: the Hermite
+    start's coefficients, by default computed here)."""
 
-    def __init__(self, problem: RouteProblem, samples: int, margin: float):
+    def __init__(self, problem: RouteProblem, samples: int, margin: float, scale: float | None = None,
+                 start: np.ndarray | None = None):
         self.problem, self.layout = problem, _Layout(problem)
         tq = np.linspace(0.0, 1.0, BENDING_SAMPLES)
         self.Bq, self.dBq = bernstein.basis(2, tq), bernstein.derivative_basis(2, tq)
@@ -178,7 +184,7 @@ class _Program:
         self.wq[1::2], self.wq[[0, -1]] = 4.0, 1.0
         self.wq /= 3.0 * (BENDING_SAMPLES - 1)                   # Simpson's rule on [0, 1]
         chords = problem.ends - problem.starts
-        self.scale = max(float(np.abs(chords).max()), 1.0)
+        self.scale = _scale(problem) if scale is None else scale
         self.bend_weight = problem.turn_cost_m2 / self.scale ** 2
         self.weights = None if problem.leg_weights is None else np.array(problem.leg_weights)
         self.chords = chords / self.scale
@@ -188,7 +194,7 @@ class _Program:
         self.B, self.dB = bernstein.basis(2, t), bernstein.derivative_basis(2, t)
         self.smooth_joints = [j for j in range(problem.n_legs - 1) if problem.smooth[j]]
         self._cache: tuple = (None, None)
-        self.x0, self.reference = self._hermite_start()
+        self.x0, self.reference = self._hermite_start(start)
 
     def coefficients(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(W, dw1): every leg's (w0, w1, w2) and the derivatives of w1 in (w0, w2); the optimiser asks for the
@@ -302,10 +308,10 @@ class _Program:
     def curvature_constraint(self) -> dict:
         return {"type": "ineq", "fun": self.curvature, "jac": self.curvature_jac}
 
-    def _hermite_start(self) -> tuple[np.ndarray, np.ndarray]:
+    def _hermite_start(self, W: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Hermite interpolants through the points with chord-based tangents, folded into the variables; the
         square-root branch of each leg's w1 is taken from them."""
-        W = _hermite_start(self.problem, self.scale)
+        W = _hermite_start(self.problem, self.scale) if W is None else W
         C = self.layout.C
         target = W[:, [0, 2]].ravel()
         x0 = np.linalg.lstsq(np.vstack([C.real, C.imag]), np.concatenate([target.real, target.imag]), rcond=None)[0]
@@ -324,7 +330,7 @@ def _tangents(problem: RouteProblem) -> tuple[list[complex], list[complex]]:
     unit = chords / np.maximum(np.abs(chords), 1e-9)
     # a leg shorter than a half turn at the bound gets room to turn: tangents of at least pi / kappa_max
     length = np.maximum(np.abs(chords), math.pi / problem.kappa_limits)
-    d0 = [complex(length[0] * problem.start_heading)]
+    d0 = [complex(chords[0] if problem.start_heading is None else length[0] * problem.start_heading)]
     d1 = []
     for j in range(1, problem.n_legs):
         if problem.smooth[j - 1]:
@@ -396,6 +402,17 @@ def _solve(program: _Program, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
     return x, iterations, str(result.message)
 
 
+def _polish(program: _Program, x0: np.ndarray) -> tuple[np.ndarray, int, str]:
+    """From a warm start that is nearly a route (an earlier attempt's, continuous at its interest points): the
+    last stage of the continuation only, under this attempt's denser samples and margin."""
+    value, gradient = program.penalised(PENALTY_WEIGHTS[-1]) if program.smooth_joints else (program.objective,
+                                                                                               program.objective_jac)
+    result = minimize(value, x0, jac=gradient, constraints=[program.curvature_constraint()], method="SLSQP",
+                      bounds=[(-VARIABLE_BOUND, VARIABLE_BOUND)] * program.layout.n,
+                      options={"maxiter": 400, "ftol": 1e-12})
+    return result.x, int(result.nit), str(result.message)
+
+
 def _acceptable(program: _Program, x: np.ndarray, reference_length: float) -> bool:
     """A continuation step is kept only if it respects the sampled bound and did not run away in length."""
     cost = program.objective(x)
@@ -405,13 +422,61 @@ def _acceptable(program: _Program, x: np.ndarray, reference_length: float) -> bo
 def optimise_route(problem: RouteProblem, glider_id: str = "") -> GliderRoute:
     """Least-cost PH route of one glider (3.4.7 s.t. 3.4.2-3.4.6); see the module docstring.
 
-    Each attempt of ATTEMPTS (more samples, more margin) starts from the Hermite interpolants and, when the last
-    attempt's route was not certified, also from that route; the first certified route wins, else the least bad."""
+    A route of up to SPLIT_LEGS legs is one programme. A longer one splits exactly at its thermals: after a
+    thermal the next leg's w0 is free and no continuity is required there, while the cost and every constraint
+    belong to one leg or one interest-point joint, so the parts between thermals are independent programmes with
+    the same optimum as the whole (SLSQP's work grows with the cube of the variables: the parts are much
+    faster). Every part is solved in the route's scale from the route's Hermite start."""
+    parts = _windows(problem)
+    if problem.n_legs <= SPLIT_LEGS:
+        return optimise_window(problem, glider_id)
+    scale = _scale(problem)
+    W = _hermite_start(problem, scale)
+    routes = [optimise_window(_window(problem, a, b), glider_id, scale, W[a:b]) for a, b in parts]
+    messages = list(dict.fromkeys(route.message for route in routes))
+    return GliderRoute(glider_id, tuple(leg for route in routes for leg in route.legs),
+                       sum(route.iterations for route in routes), "; ".join(messages))
+
+
+def _scale(problem: RouteProblem) -> float:
+    """The length unit of a route's programme: its longest chord (at least 1 m)."""
+    return max(float(np.abs(problem.ends - problem.starts).max()), 1.0)
+
+
+def _windows(problem: RouteProblem) -> list[tuple[int, int]]:
+    """The legs [a, b) between consecutive thermals (the route's non-smooth joints)."""
+    cuts = [j + 1 for j in range(problem.n_legs - 1) if not problem.smooth[j]]
+    edges = [0, *cuts, problem.n_legs]
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def _window(problem: RouteProblem, a: int, b: int) -> RouteProblem:
+    """Legs a..b-1 of a route as a route of their own: it starts where leg a starts (a thermal's exit, for
+    a > 0) with a free heading, and ends at point b with a free heading unless b is the goal."""
+    from dataclasses import replace
+
+    def part(values):
+        return None if values is None else tuple(values[a:b])
+
+    return replace(problem, ids=problem.ids[a:b + 1], points=(complex(problem.starts[a]),) + problem.points[a + 1:b + 1],
+                   smooth=problem.smooth[a:b - 1], start_heading=problem.start_heading if a == 0 else None,
+                   goal_heading=problem.goal_heading if b == problem.n_legs else None,
+                   exits=None if problem.exits is None else problem.exits[a:b - 1], leg_kappa=part(problem.leg_kappa),
+                   leg_weights=part(problem.leg_weights), airspeeds=part(problem.airspeeds))
+
+
+def optimise_window(problem: RouteProblem, glider_id: str = "", scale: float | None = None,
+                    start: np.ndarray | None = None) -> GliderRoute:
+    """Least-cost PH chain of a route without thermals (or of one window of a route).
+
+    Each attempt of ATTEMPTS (more samples, more margin) starts from the least bad route so far (a warm start:
+    it is close to certified, so few iterations finish it) and then from the Hermite interpolants (``start``,
+    when given); the first certified route wins, else the least bad."""
     iterations, best = 0, None
     for samples, margin in ATTEMPTS:
-        program = _Program(problem, samples, margin)
-        for x0 in [program.x0] + ([best[0]] if best is not None else []):
-            x, nit, message = _solve(program, x0)
+        program = _Program(problem, samples, margin, scale, start)
+        for warm, x0 in ([(True, best[0])] if best is not None else []) + [(False, program.x0)]:
+            x, nit, message = _polish(program, x0) if warm else _solve(program, x0)
             iterations += nit
             curves = program.curves(x)
             checked = _violations(problem, curves)

@@ -24,7 +24,7 @@ from planner.scenario import Scenario
 from planner.vsp import SOLVERS, plan_visits
 from planner.vsp.guard import check_size, memory_limit_bytes
 from planner.vsp.heights import solve_in_height
-from planner.vsp.problem import VisitPlan, VspProblem
+from planner.vsp.problem import ProblemTooLarge, VisitPlan, VspProblem
 
 #: rounds of raising a glider's reserve by what its PH route falls short of it under the full model
 TIGHTENING_ROUNDS = 4
@@ -116,14 +116,25 @@ def _with_energy_check(scenario: Scenario, route: GliderRoute) -> GliderRoute:
 
 
 def explain_infeasible(scenario: Scenario, problem: VspProblem, where: str = "") -> str:
-    """Say which gliders make the scenario infeasible and why (``where``: in what air, when it matters)."""
-    from planner.vsp.dp import GliderTable  # local: only needed on the failure path
+    """Say which gliders make the scenario infeasible and why (``where``: in what air, when it matters).
 
-    hopeless = [g.id for i, g in enumerate(scenario.gliders)
-                if not (GliderTable(problem, i).length < float("inf")).any()]
+    A glider is hopeless when no set of thermals brings it home: exactly, from dp's table of every subset, while
+    the size guard lets dp's tables be built; past that (a large mission), when the best-first thermal-chain search
+    of ``lns`` finds no chain within its budget."""
+    from planner.vsp.dp import GliderTable  # local: only needed on the failure path
+    from planner.vsp.lns import thermal_chain
+
+    try:
+        check_size(problem, "dp", memory_limit_bytes(scenario))
+        reaches = [bool((GliderTable(problem, i).length < float("inf")).any()) for i in range(problem.n_v)]
+        searched = ""
+    except ProblemTooLarge:
+        reaches = [thermal_chain(problem, i, set()) is not None for i in range(problem.n_v)]
+        searched = " (no chain of thermals found that brings them home)"
+    hopeless = [g.id for g, ok in zip(scenario.gliders, reaches) if not ok]
     if hopeless:
         return (f"no feasible plan: glider(s) {', '.join(hopeless)} cannot reach the goal "
-                f"whatever thermals they are given{' ' + where if where else ''}")
+                f"whatever thermals they are given{' ' + where if where else ''}{searched}")
     needy = [g.id for i, g in enumerate(scenario.gliders) if problem.start_goal[i] > problem.energy[i]]
     return (f"no feasible plan: glider(s) {', '.join(needy)} each need a thermal to reach the goal, "
             "and they cannot all have one (a thermal serves one glider)")
