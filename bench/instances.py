@@ -34,5 +34,6 @@ def survey_document(seed: int = 0, n_gliders: int = 4, n_ip: int = 80, n_thermal
     thermals = [{"id": f"t{i + 1}", "at": [float(v) for v in rng.uniform([1000.0, 0.0], [8000.0, 6000.0])],
                  "gain_m": float(rng.uniform(150.0, 300.0)), "model": "allen",
                  "w_star_mps": float(rng.uniform(1.5, 3.0))} for i in range(n_thermals)]
-    return {"scenario": {"name": f"survey-{n_ip + n_thermals}"}, "glider": gliders, "interest_point": points,
+    return {"scenario": {"name": f"survey-{n_ip + n_thermals}"}, "planner": {"energy_model": "thesis"},
+            "glider": gliders, "interest_point": points,
             "thermal": thermals}
