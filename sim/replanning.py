@@ -5,8 +5,8 @@ about the air.
 Triggers, each logged with its reason: a thermal left short of its planned gain (``weak``, ``not_found``,
 ``ceiling``); the predicted arrival height, from the glider's height now along the rest of its route, more than
 ``ARRIVAL_MARGIN_M`` below the reserve (checked every ``CHECK_EVERY_S``: the periodic check); and, with sharing, a
-report from another glider that changed the thermal map (a dud, a thermal found away from its forecast place, lift
-met in cruise).
+report from another glider that changed the thermal map (a dud, a thermal found more than ``MOVED_M`` from where
+the map had it, lift met in cruise).
 
 A replan is joint: VSP over every glider still gliding (not circling, not landed) from its current state (the
 autopilot's: GPS position, GPS course, altimeter), in the wind the gliders measure, over the interest points
@@ -34,6 +34,7 @@ ARRIVAL_MARGIN_M = 10.0        # predicted arrival this far below the reserve tr
 CHECK_EVERY_S = 30.0           # the periodic check of the predicted arrival
 CRUISE_LIFT_MPS = 1.0          # filtered netto in cruise above this is lift worth reporting
 KNOWN_RADIUS_M = 150.0         # lift met within this of a thermal the map knows is that thermal
+MOVED_M = 30.0                 # a thermal found farther than this from where the map had it is news
 START_CLEARANCE_M = 40.0       # waypoints this close to a replanning glider are left out of its replan
 SHORT_REASONS = {"weak", "not_found", "ceiling"}
 
@@ -60,10 +61,17 @@ class ThermalMap:
     observations: dict[str, Observation] = field(default_factory=dict)
 
     def observe(self, observation: Observation) -> bool:
-        """Take an observation; True when it changes what the map believes."""
+        """Take an observation; True when it changes what the map believes enough to replan for: a thermal gone
+        or back, new lift, or a thermal moved more than MOVED_M (a found thermal's new strength is kept, and used
+        by the next replan, without triggering one)."""
         before = self.observations.get(observation.thermal_id)
+        if before is None:
+            forecast = next((t for t in self.forecast if t.id == observation.thermal_id), None)
+            before = Observation(observation.thermal_id, -math.inf, "", True, forecast.at) if forecast else None
         self.observations[observation.thermal_id] = observation
-        return before is None or before.found != observation.found or before.at != observation.at
+        if before is None or before.found != observation.found:
+            return True
+        return observation.found and math.dist(before.at, observation.at) > MOVED_M
 
     def thermals(self, t: float, default_gain_m: float) -> tuple[Thermal, ...]:
         """The thermals believed in at time ``t``."""
