@@ -34,6 +34,14 @@ NO_COVARIANCE = [0.0] * 9
 LOG_LEVEL = {"landed_out": 4, "diverged": 5, "timeout": 4, "interest_point_missed": 3}
 
 
+def _widen_span(record, first: bool, time_ns: int) -> None:
+    """Stretch a statistics or chunk record's message time span over ``time_ns`` (as ``Writer.add_message``)."""
+    if first or time_ns < record.message_start_time:
+        record.message_start_time = time_ns
+    if time_ns > record.message_end_time:
+        record.message_end_time = time_ns
+
+
 class MessageAppender:
     """``Writer.add_message`` for the flight loop, writing the same bytes (a test compares whole files): a message
     record packed in one ``struct.pack`` into the writer's current chunk, with the chunk's index and the file's
@@ -52,20 +60,10 @@ class MessageAppender:
     def add(self, channel_id: int, time_ns: int, data: bytes) -> None:
         """One message at ``time_ns`` (log and publish time alike), sequence 0."""
         stats, chunk = self.statistics, self.chunk
-        if stats.message_count == 0:
-            stats.message_start_time = time_ns
-        elif time_ns < stats.message_start_time:
-            stats.message_start_time = time_ns
-        if time_ns > stats.message_end_time:
-            stats.message_end_time = time_ns
+        _widen_span(stats, stats.message_count == 0, time_ns)
         stats.channel_message_counts[channel_id] += 1
         stats.message_count += 1
-        if chunk.num_messages == 0:
-            chunk.message_start_time = time_ns
-        elif time_ns < chunk.message_start_time:
-            chunk.message_start_time = time_ns
-        if time_ns > chunk.message_end_time:
-            chunk.message_end_time = time_ns
+        _widen_span(chunk, chunk.num_messages == 0, time_ns)
         buffer = chunk.record_writer._buffer
         index = chunk.message_indices.get(channel_id)
         if not index:
