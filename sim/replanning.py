@@ -12,8 +12,11 @@ A replan is joint: VSP over every glider still gliding (not circling, not landed
 autopilot's: GPS position, GPS course, altimeter), in the wind the gliders measure, over the interest points
 nobody has passed yet and no circling glider still has to visit, and the thermals the map believes in; EPP from
 each current position and course. A glider whose new plan has no feasible route keeps the one it has (and the
-event says so). Without sharing each glider replans alone, on its own observations, over the points no other
-glider is planned to visit.
+event says so). A glider that cannot reach its goal above the reserve even alone, with no interest point, is told
+so and sent to its best landing: the goal below the reserve if a route reaches it at all, else straight toward the
+goal, to land as near it as its height allows; it is not replanned again, and the others are planned without it.
+Without sharing each glider replans alone, on its own observations, over the points no other glider is planned to
+visit.
 
 The thermal map (:class:`ThermalMap`): the forecast thermals, amended by observations. A thermal left
 ``not_found`` is dropped; one found is moved to where its EKF put it (the column's foot: the estimated centre less
@@ -145,11 +148,12 @@ class Replan:
     predicted_arrival_height_m: float | None
     latency_s: float
     version: int                   # plans/NNN.json
+    landing: str | None = None     # set when no plan brings the glider home: where it is sent to land
 
     def as_dict(self) -> dict:
         return {"t_s": self.t_s, "trigger": self.trigger, "glider": self.glider, "before": list(self.before),
                 "after": list(self.after), "predicted_arrival_height_m": self.predicted_arrival_height_m,
-                "latency_s": self.latency_s, "plan": f"plans/{self.version:03d}.json"}
+                "latency_s": self.latency_s, "plan": f"plans/{self.version:03d}.json", "landing": self.landing}
 
 
 class Replanner:
@@ -166,6 +170,7 @@ class Replanner:
         self.default_gain_m = max((planned_gain(scenario, t.id) for t in scenario.thermals), default=150.0)
         self.versions, self.log = [plan], []
         self.pending: dict[str, list[str]] = {}
+        self.landing: set[str] = set()                  # gliders sent to land: no more replans
         self._next_check = {g.id: CHECK_EVERY_S for g in scenario.gliders}
 
     def knows_lift_near(self, glider: str, at: complex, t: float) -> bool:
@@ -198,50 +203,113 @@ class Replanner:
                     self._trigger(other.id, f"report from {pilot.id}: {observation.thermal_id} {what}")
 
     def _trigger(self, glider: str, reason: str) -> None:
-        self.pending.setdefault(glider, []).append(reason)
+        if glider not in self.landing:
+            self.pending.setdefault(glider, []).append(reason)
 
     def _replan(self, flying: list, ready: list, t: float) -> None:
         """Joint (sharing: every gliding glider, the shared map) or alone (each triggered glider, its own map)."""
         if self.share:
-            gliding = [p for p in flying if p.gliding]
-            self._plan_for(gliding, [p for p in flying if not p.gliding], t, self.maps[gliding[0].id])
+            gliding = [p for p in flying if p.gliding and p.id not in self.landing]
+            self._plan_for(gliding, [p for p in flying if p not in gliding], t, self.maps[gliding[0].id])
         else:
             for p in ready:
                 self._plan_for([p], [q for q in flying if q is not p], t, self.maps[p.id])
 
     def _plan_for(self, pilots: list, others: list, t: float, thermal_map: ThermalMap) -> None:
+        """Plan ``pilots`` jointly; when no joint plan exists, each glider that cannot reach its goal even alone
+        and straight is given its best landing (:meth:`_land`) and the rest are planned again without it."""
+        thermals = thermal_map.thermals(t, self.default_gain_m)
+        trigger = "; ".join(dict.fromkeys(r for p in pilots for r in self.pending.pop(p.id, [])))
+        attempt = self._solve(_states(pilots), self._open_points(pilots, others), thermals)
+        if attempt.plan is None:
+            hopeless = pilots if len(pilots) == 1 else [p for p in pilots
+                                                         if not self._solve([p.now()], set(), thermals).plan]
+            for p in hopeless:
+                self._land(p, thermals, t, trigger, attempt.why)
+            pilots = [p for p in pilots if p not in hopeless]
+            if hopeless and pilots:
+                attempt = self._solve(_states(pilots), self._open_points(pilots, others + hopeless), thermals)
+        if attempt.plan is None:
+            for p in pilots:
+                p.event({"t": t, "type": "replan_failed", "trigger": trigger, "detail": attempt.why[:300]})
+            return
+        self._adopt(attempt, pilots, t, trigger)
+
+    def _open_points(self, pilots: list, others: list) -> set[str]:
+        """The interest points nobody has passed and no other glider still holds on its route."""
+        passed = set().union(*(p.passed_points() for p in pilots + others))
+        held = set().union(*(q.remaining_points() for q in others))
+        return {ip.id for ip in self.scenario.interest_points} - passed - held
+
+    def _solve(self, states: list[GliderNow], points: set[str], thermals: tuple[Thermal, ...],
+               scenario: Scenario | None = None) -> Attempt:
         import time
 
         import planner
         from planner.planning import InfeasibleScenario
 
-        passed = set().union(*(p.passed_points() for p in pilots + others))
-        held = set().union(*(q.remaining_points() for q in others))
-        points = {ip.id for ip in self.scenario.interest_points} - passed - held
-        thermals = thermal_map.thermals(t, self.default_gain_m)
-        problem = replan_scenario(self.scenario, [p.now() for p in pilots], points, thermals)
-        trigger = "; ".join(dict.fromkeys(r for p in pilots for r in self.pending.pop(p.id, [])))
+        problem = replan_scenario(scenario or self.scenario, states, points, thermals)
         started = time.perf_counter()
         try:
-            plan = planner.plan(problem, self.solver)
+            plan, why = planner.plan(problem, self.solver), ""
         except InfeasibleScenario as exc:
             plan, why = None, str(exc)
-        latency = time.perf_counter() - started
-        if plan is None or plan.routes is None:
-            for p in pilots:
-                p.event({"t": t, "type": "replan_failed", "trigger": trigger, "detail": why[:300]})
-            return
-        self.versions.append(plan)
+        if plan is not None and plan.routes is None:
+            plan, why = None, "no routes"
+        return Attempt(plan, problem, why, time.perf_counter() - started)
+
+    def _land(self, pilot, thermals: tuple[Thermal, ...], t: float, trigger: str, why: str) -> None:
+        """Tell a glider no plan brings it home above the reserve, and give it its best landing: the goal below
+        the reserve if any route (thermals believed included) reaches it above the ground, else straight toward
+        the goal, to land as near it as its height allows. It is not replanned again."""
+        pilot.event({"t": t, "type": "replan_failed", "trigger": trigger, "detail": why[:300]})
+        no_reserve = replace(self.scenario, planner=replace(self.scenario.planner, reserve_m=0.0))
+        attempt, landing = self._solve([pilot.now()], set(), thermals, no_reserve), "the goal, below the reserve"
+        if attempt.plan is None:
+            attempt, landing = self._straight_to_goal(pilot), "toward the goal, out of reach"
+        self.landing.add(pilot.id)
+        pilot.event({"t": t, "type": "landing", "landing": landing, "detail": why[:300]})
+        self._adopt(attempt, [pilot], t, trigger, landing)
+
+    def _straight_to_goal(self, pilot) -> Attempt:
+        """The route straight to the goal from where the glider is, planned as if it had the height to spare
+        (the route carries no prediction: it does not reach)."""
+        now = pilot.now()
+        distance = abs(complex(*self.scenario.glider(pilot.id).goal) - now.position)
+        spare = replace(now, height_m=now.height_m + self.scenario.planner.reserve_m
+                        + 2.0 * distance / self.scenario.planner.glide_ratio)
+        attempt = self._solve([spare], set(), ())
+        route = replace(attempt.plan.route(pilot.id), prediction=None, energy_feasible=False, margin_m=math.nan)
+        return replace(attempt, plan=replace(attempt.plan, routes=replace(attempt.plan.routes, gliders=(route,))))
+
+    def _adopt(self, attempt: Attempt, pilots: list, t: float, trigger: str, landing: str | None = None) -> None:
+        """Fly the new plan: a plan version, and a log entry and an event per glider."""
+        self.versions.append(attempt.plan)
+        version = len(self.versions) - 1
         for p in pilots:
-            route = plan.route(p.id)
+            route = attempt.plan.route(p.id)
             before = p.remaining_sequence()
-            p.follow(route, problem, len(self.versions) - 1, t)
+            p.follow(route, attempt.problem, version, t)
             arrival = route.prediction.arrival_height_m if route.prediction is not None else None
-            entry = Replan(t, trigger, p.id, before, plan.visits.glider(p.id).sequence, arrival, latency,
-                           len(self.versions) - 1)
+            entry = Replan(t, trigger, p.id, before, attempt.plan.visits.glider(p.id).sequence, arrival,
+                           attempt.latency_s, version, landing)
             self.log.append(entry)
             p.event({"t": t, "type": "replanned", "trigger": trigger, "before": " ".join(before),
-                     "after": " ".join(entry.after), "latency_s": latency})
+                     "after": " ".join(entry.after), "latency_s": attempt.latency_s, "landing": landing})
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One call of the planner in a replan: the plan (None: infeasible, ``why``), its problem and its time."""
+
+    plan: object | None
+    problem: Scenario | None
+    why: str
+    latency_s: float
+
+
+def _states(pilots: list) -> list[GliderNow]:
+    return [p.now() for p in pilots]
 
 
 def observation_of(glider: str, visit, forecast, wind: complex) -> Observation:

@@ -585,7 +585,9 @@ REPLAN_COLUMNS = [("t_s", "t s", "{:.0f}"), ("glider", "glider", "{}"), ("trigge
 
 
 def _replan_rows(summary: dict) -> list[dict]:
-    return [{**r, "before": " ".join(r["before"]), "after": " ".join(r["after"])} for r in summary.get("replans", [])]
+    return [{**r, "before": " ".join(r["before"]),
+             "after": " ".join(r["after"]) + (f" (landing: {r['landing']})" if r.get("landing") else "")}
+            for r in summary.get("replans", [])]
 
 
 def _md_replans(summary: dict) -> list[str]:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 from importlib.metadata import version
 from pathlib import Path
 
@@ -59,6 +60,14 @@ def thermal_summary(visit: ThermalVisit, actual: ThermalField) -> dict:
             "estimated_radius_m": estimate.radius_m if estimate else None}
 
 
+def _distance_to_goal(scenario: Scenario, flight: GliderFlight) -> float | None:
+    """How far from its goal the glider's flight ended (within the capture radius at the goal; a land-out's miss)."""
+    r = flight.records
+    if not len(r["t"]):
+        return None
+    return float(math.dist((r["x"][-1], r["y"][-1]), scenario.glider(flight.id).goal))
+
+
 def _first_replan_feasible(events: list[dict]) -> bool | None:
     """Whether the first replan that involved the glider found it a feasible plan (None: never replanned)."""
     first = next((e for e in events if e["type"] in ("replanned", "replan_failed")), None)
@@ -105,6 +114,7 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
         "flown_distance_m": flight.flown_distance_m,
         "start_height_m": flight.start_height_m,
         "final_height_m": flight.final_height_m,
+        "final_distance_to_goal_m": _distance_to_goal(scenario, flight),
         "predicted_arrival_height_m": predicted_arrival_height(scenario, route),
         "predicted_height_at_end_m": float(np.interp(progress[-1], profile_s, profile_h)) if len(progress) else None,
         "energy_model": scenario.planner.energy_model,

@@ -37,6 +37,17 @@ def case_shared_lift() -> dict:
             "actual_thermal": [{"id": "x1", "at": [1500.0, 0.0], "w_star_mps": 2.5, "zi_m": 1000.0}]}
 
 
+def case_no_way_home(goal_m: float) -> dict:
+    """g1's only thermal t1 is not there; the plan took t1 for the height to visit ip1 on the way. Without it no
+    route reaches the goal above the 40 m reserve."""
+    return {"scenario": {"name": f"no-way-home-{goal_m:.0f}"}, "planner": {"reserve_m": 40.0, "ceiling_m": 450.0},
+            "glider": [{"id": "g1", "start": [0.0, 0.0], "heading_deg": 90.0, "goal": [goal_m, 0.0],
+                        "altitude_m": 300.0}],
+            "interest_point": [{"id": "ip1", "at": [0.6 * goal_m, 700.0]}],
+            "thermal": [{"id": "t1", "at": [1500.0, 0.0], "gain_m": 250.0, "w_star_mps": 2.5, "zi_m": 1000.0,
+                         "actual": {"exists": False}}]}
+
+
 def fly(tmp_path, doc: dict, name: str, *flags: str) -> tuple[dict, object]:
     path = tmp_path / f"{doc['scenario']['name']}.toml"
     path.write_text(tomli_w.dumps(doc))
@@ -98,6 +109,23 @@ def test_lift_met_by_one_glider_brings_another_home_only_when_shared(tmp_path):
     assert any(t["id"].startswith("lift-g1") and t["found"] for t in g2["thermals"])
     assert g2["outcome"] == "goal"
     assert any("report from g1" in r["trigger"] for r in shared["replans"])
+
+
+@pytest.mark.parametrize("goal_m, landing", [(4000.0, "the goal, below the reserve"),
+                                             (5500.0, "toward the goal, out of reach")])
+def test_a_glider_no_plan_brings_home_is_told_so_and_sent_to_its_best_landing(tmp_path, goal_m, landing):
+    off, _ = fly(tmp_path, case_no_way_home(goal_m), "off", "--replan", "off")
+    on, _ = fly(tmp_path, case_no_way_home(goal_m), "on")
+    assert glider(off, "g1")["outcome"] == "landed_out"
+    g1 = glider(on, "g1")
+    assert g1["first_replan_feasible"] is False
+    assert [(r["landing"], r["after"]) for r in on["replans"]] == [(landing, ["goal"])]
+    assert "t1 left not_found" in on["replans"][0]["trigger"]
+    if goal_m == 4000.0:                   # straight home, it arrives below the reserve but above the ground
+        assert g1["outcome"] == "goal" and g1["final_height_m"] < 40.0
+    else:                                  # it lands out, nearer the goal than the plan's detour would have
+        assert g1["outcome"] == "landed_out"
+        assert g1["final_distance_to_goal_m"] < glider(off, "g1")["final_distance_to_goal_m"] - 200.0
 
 
 def test_the_thermal_map_drops_duds_moves_found_thermals_and_forgets_old_observations():
