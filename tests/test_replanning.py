@@ -3,12 +3,16 @@ replanning on and off, sharing on and off, and what the run folder says of the r
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import tomli_w
 
+from planner import load_scenario
 from planner.scenario import Thermal
+from sim.modes import Mode
 from sim.replanning import LIFETIME_S, Observation, ThermalMap
 from soar.cli import main
 
@@ -80,6 +84,19 @@ def test_a_missing_thermal_is_searched_for_then_the_glider_replans_to_another_an
     assert first["after"][0] == "t2" and "t1" not in first["after"]
     assert (out / "plans" / "000.json").exists() and (out / first["plan"]).exists()
     assert all(r["latency_s"] < 30.0 for r in on["replans"])
+
+
+def test_the_switch_to_a_new_route_keeps_the_bank_within_its_limit(missing):
+    from soar.tracks import read_tracks
+
+    _, on, out = missing
+    g1 = read_tracks(out / "tracks.npz")["g1"]
+    switch = int(np.argmax(g1["plan"] > 0))
+    assert switch > 0 and g1["mode"][switch] != Mode.THERMAL
+    after = slice(switch, switch + int(np.searchsorted(g1["t"], g1["t"][switch] + 30.0) - switch))
+    limit = math.radians(load_scenario(out.parent / "missing.toml").planner.bank_limit_deg)
+    assert np.max(np.abs(g1["bank_rad"][after])) <= limit + math.radians(3.0)
+    assert np.max(np.abs(np.diff(g1["bank_rad"][after]) / np.diff(g1["t"][after]))) < math.radians(60.0)
 
 
 def test_the_recordings_and_the_report_carry_each_plan_version(missing):
