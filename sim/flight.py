@@ -312,12 +312,14 @@ class Pilot:
         self._event({"t": state.t, "type": "thermal_entered", "id": thermal_id, "height_m": state.height_m})
 
     def _forecast_of(self, thermal_id: str) -> ThermalForecast:
-        """What the autopilot believes of a thermal (the forecast, or the map of the last replan): its leaning
-        centre, rise rate and peak at the glider's height."""
+        """What the autopilot believes of a thermal (the forecast, or the map of the last replan): its foot, rise
+        rate and peak at the glider's height, the column leaning in the wind the glider measures (a forecast wind
+        3 m/s off puts the centre 360 m off at 300 m, beyond any search)."""
         field, thermal = self.forecast, next(t for t in self.known.thermals if t.id == thermal_id)
-        centre = field.centre_at(thermal_id, self.reading.height_m)
-        peak = field.updraft_at(centre.real, centre.imag, self.reading.height_m) + field.sink_mps
-        return ThermalForecast(lambda z: field.centre_at(thermal_id, z), thermal.rise_rate_mps, peak)
+        forecast_centre = field.centre_at(thermal_id, self.reading.height_m)
+        peak = field.updraft_at(forecast_centre.real, forecast_centre.imag, self.reading.height_m) + field.sink_mps
+        foot, lean = complex(*thermal.at), self.reading.wind / thermal.rise_rate_mps
+        return ThermalForecast(lambda z: foot + lean * z, thermal.rise_rate_mps, peak)
 
     def _leave_thermal(self, t: float, height: float, reason: str) -> None:
         circling = self.circling

@@ -61,24 +61,25 @@ def test_thermals_are_climbed_and_left(thesis_flight):
             assert thermal["left_because"] == "gain"
 
 
-#: main's flights before issue 17 made the step cheaper (at b8a50ca, with issue 13's sensors and centring): (final
-#: height m, cross-track RMS m, largest airspeed error m/s) per glider of s1-s3. The step's speed-ups keep the
-#: flight bit for bit; these tolerances (a few cm, a few mm/s: floating-point noise grown over a flight, and no
-#: more) are what any later change to the step is held to.
-FLIGHT_BEFORE_ISSUE_17 = {
-    "s1": {"g1": (137.91341439709709, 0.4235257098887232, 0.21790638343845536),
-           "g2": (134.7395149453291, 0.43590511653224884, 0.4268877928774657)},
-    "s2": {"g1": (140.25430902839452, 0.5037544965678457, 0.4325705987543067),
-           "g2": (134.7395149453291, 0.43590511653224884, 0.4268877928774657)},
-    "s3": {"g1": (160.31625182320434, 0.3360321270635986, 0.21556853123969866),
-           "g2": (123.37049775105189, 0.4045820816709147, 0.21838683446612706)},
+#: the reference flights of s1-s3: (final height m, cross-track RMS m, largest airspeed error m/s) per glider, taken
+#: when the autopilot began to lean a thermal's column in the wind it measures (issue 14; the step of issue 17 had
+#: kept main's b8a50ca flights bit for bit). These tolerances (a few cm, a few mm/s: floating-point noise grown over
+#: a flight, and no more) are what any change meant to leave the flight alone is held to; a change meant to alter
+#: the flight takes the numbers again and says why.
+REFERENCE_FLIGHT = {
+    "s1": {"g1": (137.92941632137237, 0.4228157912208088, 0.21766353552539464),
+           "g2": (134.696797372376, 0.43542158522037994, 0.4287951120256004)},
+    "s2": {"g1": (140.17059987313516, 0.5049952128476211, 0.4325705987543067),
+           "g2": (134.696797372376, 0.43542158522037994, 0.4287951120256004)},
+    "s3": {"g1": (160.325930267823, 0.3349797998961813, 0.21522783742609874),
+           "g2": (123.37891407318092, 0.4047117704802422, 0.218435401081571)},
 }
 HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS = 0.05, 0.01, 0.005
 
 
 def test_the_flight_is_todays_within_the_stated_tolerances(thesis_flight):
     _, summary, _ = thesis_flight
-    before = FLIGHT_BEFORE_ISSUE_17[summary["scenario"]]
+    before = REFERENCE_FLIGHT[summary["scenario"]]
     for glider in summary["gliders"]:
         height, cross_track, airspeed = before[glider["id"]]
         assert glider["final_height_m"] == pytest.approx(height, abs=HEIGHT_TOLERANCE_M)

@@ -524,5 +524,10 @@ def test_a_full_disk_is_one_line_and_its_torn_files_are_readable(tmp_path, capsy
             assert main(["check", str(run)]) == 1
             assert "flight.mcap: INCOMPLETE" in capsys.readouterr().out
             subprocess.run(["rm", "-rf", str(run)], check=True)
+        for _ in range(4):         # Rerun's own file writer stalled on a full disk one run in two (for ever)
+            fly = subprocess.run([sys.executable, "-m", "soar", "fly", str(RUNS / "checks" / "one_thermal.toml"),
+                                  "-o", str(disk / "run")], capture_output=True, text=True, timeout=300)
+            assert fly.returncode == 2 and len(fly.stderr.strip().splitlines()) == 1, fly.stderr
+            subprocess.run(["rm", "-rf", str(disk / "run")], check=True)
     finally:
         subprocess.run(["umount", str(disk)], capture_output=True)

@@ -152,6 +152,20 @@ def test_the_glider_centres_a_thermal_away_from_its_forecast(offset_m, direction
     assert flight.outcome == "goal"
 
 
+def test_a_wind_the_forecast_missed_leans_the_column_where_the_glider_measures_it():
+    """Forecast still air, 3 m/s from the south in fact: the column leans hundreds of metres north at the entry
+    height, and the glider looks for it there (its own wind estimate), not above the forecast's foot."""
+    doc = document()
+    doc["environment"] = {"actual": {"wind": {"from_deg": 180.0, "speed_mps": 3.0}}}
+    scenario, plan, flight = fly_one(doc)
+    (visit,) = flight.thermals
+    actual = ThermalField.actual(scenario)
+    assert abs(actual.centre_at("t1", visit.entry_height_m) - complex(*THERMAL_AT)) > 200.0
+    assert visit.found and visit.search_time_s == 0.0 and visit.reason == "gain"
+    assert visit.achieved_gain_m >= 0.9 * visit.planned_gain_m
+    assert abs(visit.estimate.centre - actual.centre_at("t1", visit.exit_height_m)) <= 15.0
+
+
 def steady_climb(flight) -> float:
     """The slope of height over time while centred (from 30 s after the thermal was found to the exit)."""
     (visit,) = flight.thermals

@@ -12,7 +12,14 @@ mission, its id derived from scenario, seed and glider set, no wall-clock timeli
 from __future__ import annotations
 
 import errno
+import fcntl
 import os
+import shutil
+import struct
+import tempfile
+import termios
+import threading
+import time
 import uuid
 from pathlib import Path
 
@@ -54,7 +61,8 @@ class RerunRecorder:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.flush_every = LIVE_FLUSH_S if live else SAVE_FLUSH_S
-        sinks = [rr.FileSink(str(self.path))]
+        self.pump = RrdPump(self.path)
+        sinks = [rr.FileSink(self.pump.fifo)]
         if live[:1] == ("spawn",):                       # a viewer of our own, then stream to it as well
             rr.spawn(port=VIEWER_PORT, connect=False, recording=self.rec)
             sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
@@ -113,7 +121,9 @@ class RerunRecorder:
         try:
             self.rec.flush(timeout_sec=0.0 if self.flush_every == LIVE_FLUSH_S else 5.0)
         except Exception:                 # a slow sink: the rows are still queued, and the final flush waits
-            pass
+            return
+        if self.flush_every != LIVE_FLUSH_S:
+            self.pump.drain()
 
     def route(self, glider: str, t: float, route, version: int) -> None:
         """A replan's new route, on the timeline from ``t`` (the initial plan's stays static beside it)."""
@@ -175,8 +185,11 @@ class RerunRecorder:
         with signals_deferred():
             try:
                 self._finish()
-            except RuntimeError as exc:       # Rerun's file writer failed (a full disk): an I/O error, naming the file
+            except RuntimeError as exc:       # Rerun's file writer failed: an I/O error, naming the file
                 raise OSError(errno.EIO, f"the Rerun recording could not be written ({' '.join(str(exc).split())})",
+                              str(self.path)) from None
+            except OSError as exc:            # our copy of the pipe to the file failed (a full disk)
+                raise OSError(exc.errno, f"the Rerun recording could not be written ({exc.strerror})",
                               str(self.path)) from None
 
     def _finish(self) -> None:
@@ -191,5 +204,60 @@ class RerunRecorder:
                     self.rec.log(f"/height_vs_arc/flown/{glider}", rr.LineStrips2D(
                         [a[:, [len(RECORD_FIELDS), c["height_m"]]]], colors=[[220, 40, 40]]), static=True)
         finally:
-            self.rec.flush()
-            self.rec.disconnect()
+            try:
+                self.rec.flush()
+                self.rec.disconnect()
+            finally:
+                self.pump.close()
+
+
+class RrdPump:
+    """flight.rrd written through a pipe: Rerun's file sink writes into a FIFO and a thread of ours copies it to
+    the file. On a full disk Rerun 0.46's own file writer can stall, and then its flush, its disconnect and even
+    the interpreter's exit wait for ever (seen on a 1 MiB tmpfs, one run in two). A pipe never fills a disk, and
+    the copy keeps draining it after a failed write, so Rerun always finishes and the error is ours to raise."""
+
+    def __init__(self, path: Path):
+        self.out = open(path, "wb")
+        self.folder = tempfile.mkdtemp(prefix="coopsoar-rrd-")
+        self.fifo = os.path.join(self.folder, "flight.rrd")
+        os.mkfifo(self.fifo)
+        self.read_end = os.open(self.fifo, os.O_RDONLY | os.O_NONBLOCK)    # a blocking open waits for a writer
+        os.set_blocking(self.read_end, True)
+        self.held_open = os.open(self.fifo, os.O_WRONLY)      # no end of file before Rerun has opened its end
+        self.error: OSError | None = None
+        self.thread = threading.Thread(target=self._copy, name="coopsoar-rrd", daemon=True)
+        self.thread.start()
+
+    def _copy(self) -> None:
+        while data := os.read(self.read_end, 1 << 16):
+            if self.error is None:
+                try:
+                    self.out.write(data)
+                    self.out.flush()
+                except OSError as exc:
+                    self.error = exc
+
+    def drain(self, timeout_s: float = 2.0) -> None:
+        """Wait (a little) until what Rerun has written into the pipe is in the file: a SIGKILL then keeps it."""
+        deadline = time.monotonic() + timeout_s
+        while _unread(self.read_end) and time.monotonic() < deadline:
+            time.sleep(0.001)
+
+    def close(self) -> None:
+        """Once Rerun has let go of the pipe: the last bytes, then the copy's error, if any."""
+        os.close(self.held_open)
+        self.thread.join(timeout=60.0)
+        os.close(self.read_end)
+        shutil.rmtree(self.folder, ignore_errors=True)
+        try:
+            self.out.close()
+        except OSError as exc:
+            self.error = self.error or exc
+        if self.error is not None:
+            raise self.error
+
+
+def _unread(fd: int) -> int:
+    """Bytes waiting in a pipe."""
+    return struct.unpack("i", fcntl.ioctl(fd, termios.FIONREAD, b"\0\0\0\0"))[0]
