@@ -426,16 +426,31 @@ def optimise_route(problem: RouteProblem, glider_id: str = "") -> GliderRoute:
     thermal the next leg's w0 is free and no continuity is required there, while the cost and every constraint
     belong to one leg or one interest-point joint, so the parts between thermals are independent programmes with
     the same optimum as the whole (SLSQP's work grows with the cube of the variables: the parts are much
-    faster). Every part is solved in the route's scale from the route's Hermite start."""
+    faster). Every part is solved in the route's scale from the route's Hermite start. A shorter route whose one
+    programme ends uncertified is tried split as well (the same optimum from other starts: a loop in one part,
+    a leg start out of the centre's drift in wind, no longer drags the others into a poor local minimum), and
+    the less bad of the two is kept."""
     parts = _windows(problem)
-    if problem.n_legs <= SPLIT_LEGS:
-        return optimise_window(problem, glider_id)
+    if problem.n_legs > SPLIT_LEGS:
+        return _split(problem, parts, glider_id)
+    whole = optimise_window(problem, glider_id)
+    if len(parts) == 1 or _route_badness(whole) == 0.0:
+        return whole
+    split = _split(problem, parts, glider_id)
+    return split if _route_badness(split) < _route_badness(whole) else whole
+
+
+def _split(problem: RouteProblem, parts: list[tuple[int, int]], glider_id: str) -> GliderRoute:
     scale = _scale(problem)
     W = _hermite_start(problem, scale)
     routes = [optimise_window(_window(problem, a, b), glider_id, scale, W[a:b]) for a, b in parts]
     messages = list(dict.fromkeys(route.message for route in routes))
     return GliderRoute(glider_id, tuple(leg for route in routes for leg in route.legs),
                        sum(route.iterations for route in routes), "; ".join(messages))
+
+
+def _route_badness(route: GliderRoute) -> float:
+    return _badness([(leg.max_curvature, list(leg.violations)) for leg in route.legs])
 
 
 def _scale(problem: RouteProblem) -> float:

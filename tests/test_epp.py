@@ -182,3 +182,21 @@ def test_turn_aware_needs_a_measured_polar(tmp_path, capsys):
     path.write_text(text)
     assert main(["plan", str(path)]) == 2
     assert "planner.energy_model" in capsys.readouterr().err
+
+
+def test_a_route_whose_one_programme_stalls_is_certified_split_at_its_thermals():
+    """s2 in 3.3 m/s from 152 deg: g1 loops to ip1 (33 m ahead of its start) and leaves t1 where the climb has
+    drifted; the whole route as one programme stalls with a cusp after t1, its parts solved apart are certified."""
+    import tomllib
+
+    from planner import plan
+    from planner.planning import route_problems
+    from planner.scenario import parse_scenario
+
+    doc = tomllib.loads((Path(__file__).parent.parent / "runs" / "thesis" / "s2.toml").read_text())
+    doc["planner"]["energy_model"] = "physical"
+    doc["environment"] = {"wind": {"from_deg": 152.39752163012724, "speed_mps": 3.310810375281767}}
+    routes = plan(parse_scenario(doc))
+    assert route_problems(routes) == []
+    (g1,) = [r for r in routes.routes.gliders if r.id == "g1"]
+    assert [leg.end_id for leg in g1.legs] == ["ip1", "t1", "ip2", "goal"]
