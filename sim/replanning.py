@@ -216,8 +216,8 @@ class Replanner:
                 self._plan_for([p], [q for q in flying if q is not p], t, self.maps[p.id])
 
     def _plan_for(self, pilots: list, others: list, t: float, thermal_map: ThermalMap) -> None:
-        """Plan ``pilots`` jointly; when no joint plan exists, each glider that cannot reach its goal even alone
-        and straight is given its best landing (:meth:`_land`) and the rest are planned again without it."""
+        """Plan ``pilots`` jointly; when no joint plan exists, each glider that cannot reach its goal even alone,
+        with no interest point, is given its best landing (:meth:`_land`) and the rest are planned again."""
         thermals = thermal_map.thermals(t, self.default_gain_m)
         trigger = "; ".join(dict.fromkeys(r for p in pilots for r in self.pending.pop(p.id, [])))
         attempt = self._solve(_states(pilots), self._open_points(pilots, others), thermals)
@@ -267,6 +267,8 @@ class Replanner:
         attempt, landing = self._solve([pilot.now()], set(), thermals, no_reserve), "the goal, below the reserve"
         if attempt.plan is None:
             attempt, landing = self._straight_to_goal(pilot), "toward the goal, out of reach"
+        if attempt.plan is None:                    # not even a route toward the goal: the one it has stays
+            return
         self.landing.add(pilot.id)
         pilot.event({"t": t, "type": "landing", "landing": landing, "detail": why[:300]})
         self._adopt(attempt, [pilot], t, trigger, landing)
@@ -279,6 +281,8 @@ class Replanner:
         spare = replace(now, height_m=now.height_m + self.scenario.planner.reserve_m
                         + 2.0 * distance / self.scenario.planner.glide_ratio)
         attempt = self._solve([spare], set(), ())
+        if attempt.plan is None:
+            return attempt
         route = replace(attempt.plan.route(pilot.id), prediction=None, energy_feasible=False, margin_m=math.nan)
         return replace(attempt, plan=replace(attempt.plan, routes=replace(attempt.plan.routes, gliders=(route,))))
 
