@@ -13,8 +13,9 @@ autopilot's: GPS position, GPS course, altimeter), in the wind the gliders measu
 nobody has passed yet and no circling glider still has to visit, and the thermals the map believes in; EPP from
 each current position and course. A glider whose new plan has no feasible route keeps the one it has (and the
 event says so). A glider that cannot reach its goal above the reserve even alone, with no interest point, is told
-so and sent to its best landing: the goal below the reserve if a route reaches it at all, else straight toward the
-goal, to land as near it as its height allows; it is not replanned again, and the others are planned without it.
+so and sent to its best landing: the goal below the reserve if a route reaches it at all, else the point of its
+plan nearest the goal that it can reach (it flies on along its plan); it is not replanned again, and the others
+are planned without it.
 Without sharing each glider replans alone, on its own observations, over the points no other glider is planned to
 visit.
 
@@ -259,32 +260,18 @@ class Replanner:
         return Attempt(plan, problem, why, time.perf_counter() - started)
 
     def _land(self, pilot, thermals: tuple[Thermal, ...], t: float, trigger: str, why: str) -> None:
-        """Tell a glider no plan brings it home above the reserve, and give it its best landing: the goal below
-        the reserve if any route (thermals believed included) reaches it above the ground, else straight toward
-        the goal, to land as near it as its height allows. It is not replanned again."""
+        """Tell a glider no plan brings it home above the reserve, and send it to its best landing: the goal below
+        the reserve if a route (thermals believed included) reaches it above the ground, else the point of its
+        plan nearest the goal that it can reach (it flies on along the plan, its interest points with it). It is
+        not replanned again."""
         pilot.event({"t": t, "type": "replan_failed", "trigger": trigger, "detail": why[:300]})
         no_reserve = replace(self.scenario, planner=replace(self.scenario.planner, reserve_m=0.0))
-        attempt, landing = self._solve([pilot.now()], set(), thermals, no_reserve), "the goal, below the reserve"
-        if attempt.plan is None:
-            attempt, landing = self._straight_to_goal(pilot), "toward the goal, out of reach"
-        if attempt.plan is None:                    # not even a route toward the goal: the one it has stays
-            return
+        attempt = self._solve([pilot.now()], set(), thermals, no_reserve)
+        landing = "the goal, below the reserve" if attempt.plan is not None else "along its plan, short of the goal"
         self.landing.add(pilot.id)
         pilot.event({"t": t, "type": "landing", "landing": landing, "detail": why[:300]})
-        self._adopt(attempt, [pilot], t, trigger, landing)
-
-    def _straight_to_goal(self, pilot) -> Attempt:
-        """The route straight to the goal from where the glider is, planned as if it had the height to spare
-        (the route carries no prediction: it does not reach)."""
-        now = pilot.now()
-        distance = abs(complex(*self.scenario.glider(pilot.id).goal) - now.position)
-        spare = replace(now, height_m=now.height_m + self.scenario.planner.reserve_m
-                        + 2.0 * distance / self.scenario.planner.glide_ratio)
-        attempt = self._solve([spare], set(), ())
-        if attempt.plan is None:
-            return attempt
-        route = replace(attempt.plan.route(pilot.id), prediction=None, energy_feasible=False, margin_m=math.nan)
-        return replace(attempt, plan=replace(attempt.plan, routes=replace(attempt.plan.routes, gliders=(route,))))
+        if attempt.plan is not None:
+            self._adopt(attempt, [pilot], t, trigger, landing)
 
     def _adopt(self, attempt: Attempt, pilots: list, t: float, trigger: str, landing: str | None = None) -> None:
         """Fly the new plan: a plan version, and a log entry and an event per glider."""

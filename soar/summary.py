@@ -128,6 +128,7 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
         "interest_points_missed": [i for i in planned_ips if i not in reached],
         "interest_points_passed": sorted(set(reached)),      # any plan's, the replans' included
         "first_replan_feasible": _first_replan_feasible(flight.events),
+        "landing": next((e["landing"] for e in flight.events if e["type"] == "landing"), None),
         "interest_point_closest_m": {ip: d for ip, (d, _) in sorted(flight.ip_closest.items())},
         "thermals": [thermal_summary(v, actual) for v in flight.thermals],
         "cross_track_rms_m": float(np.sqrt(np.mean(cross ** 2))) if len(cross) else 0.0,

@@ -128,21 +128,22 @@ def test_lift_met_by_one_glider_brings_another_home_only_when_shared(tmp_path):
     assert any("report from g1" in r["trigger"] for r in shared["replans"])
 
 
-@pytest.mark.parametrize("goal_m, landing", [(4000.0, "the goal, below the reserve"),
-                                             (5500.0, "toward the goal, out of reach")])
-def test_a_glider_no_plan_brings_home_is_told_so_and_sent_to_its_best_landing(tmp_path, goal_m, landing):
+@pytest.mark.parametrize("goal_m", [4000.0, 5500.0])
+def test_a_glider_no_plan_brings_home_is_told_so_and_sent_to_its_best_landing(tmp_path, goal_m):
     off, _ = fly(tmp_path, case_no_way_home(goal_m), "off", "--replan", "off")
     on, _ = fly(tmp_path, case_no_way_home(goal_m), "on")
-    assert glider(off, "g1")["outcome"] == "landed_out"
+    assert glider(off, "g1")["outcome"] == "landed_out" and glider(off, "g1")["landing"] is None
     g1 = glider(on, "g1")
     assert g1["first_replan_feasible"] is False
-    assert [(r["landing"], r["after"]) for r in on["replans"]] == [(landing, ["goal"])]
-    assert "t1 left not_found" in on["replans"][0]["trigger"]
-    if goal_m == 4000.0:                   # straight home, it arrives below the reserve but above the ground
+    if goal_m == 4000.0:        # straight home, without ip1, it arrives below the reserve but above the ground
+        assert g1["landing"] == "the goal, below the reserve"
+        assert [(r["landing"], r["after"]) for r in on["replans"]] == [(g1["landing"], ["goal"])]
+        assert "t1 left not_found" in on["replans"][0]["trigger"]
         assert g1["outcome"] == "goal" and g1["final_height_m"] < 40.0
-    else:                                  # it lands out, nearer the goal than the plan's detour would have
-        assert g1["outcome"] == "landed_out"
-        assert g1["final_distance_to_goal_m"] < glider(off, "g1")["final_distance_to_goal_m"] - 200.0
+    else:                       # nothing reaches the goal: it flies on along its plan, ip1 with it, and lands
+        assert g1["landing"] == "along its plan, short of the goal" and on["replans"] == []
+        assert g1["outcome"] == "landed_out" and g1["interest_points_passed"] == ["ip1"]
+        assert g1["final_distance_to_goal_m"] == pytest.approx(glider(off, "g1")["final_distance_to_goal_m"], abs=100.0)
 
 
 def test_the_thermal_map_drops_duds_moves_found_thermals_and_forgets_old_observations():
