@@ -108,7 +108,9 @@ class Pilot:
         self._lift: tuple[float, complex, float] | None = None     # (peak netto, where, height) of lift in cruise
         self._cruise_netto, self._last_netto_t, self._lift_reports = 0.0, 0.0, 0
         guidance_dt = config.dt * max(1, int(round(1.0 / (config.guidance_hz * config.dt))))
-        self.sensors = Sensors(params.sensors, GlidePolar(load_polar(scenario.aircraft)), seed,
+        polar = load_polar(scenario.aircraft)
+        self.best_glide_ratio = polar["best_glide_ratio"]
+        self.sensors = Sensors(params.sensors, GlidePolar(polar), seed,
                                scenario.gliders.index(self.glider), guidance_dt)
         self.reading: Reading | None = None
         self.ip_position = {p.id: complex(*p.at) for p in scenario.interest_points}
@@ -308,8 +310,19 @@ class Pilot:
         self.sensors.restart_netto()                           # the thermal's netto average starts here
         self.circling = Circling(self.params.thermal, self.params.centring, visit, self._forecast_of(thermal_id),
                                  self.speed, exit_tangent, self.reading.wind, self.scenario.planner.ceiling_m,
-                                 self.tracker.route.prediction is not None)
+                                 self.tracker.route.prediction is not None, self._search_floor(thermal_id))
         self._event({"t": state.t, "type": "thermal_entered", "id": thermal_id, "height_m": state.height_m})
+
+    def _search_floor(self, thermal_id: str) -> float:
+        """With a team that replans, the height a search for a thermal must not go below: enough to glide at the
+        polar's best ratio (still air) to the goal or to the nearest other thermal believed in, plus the reserve.
+        Below it a search only buys a land-out, above it the replan after ``not_found`` still has a way on.
+        Without replanning the route needs this thermal, and the search goes on to its end."""
+        if self.replanner is None:
+            return -math.inf
+        here = self.reading.position
+        ways_on = [complex(*self.glider.goal)] + [complex(*t.at) for t in self.known.thermals if t.id != thermal_id]
+        return self.scenario.planner.reserve_m + min(abs(w - here) for w in ways_on) / self.best_glide_ratio
 
     def _forecast_of(self, thermal_id: str) -> ThermalForecast:
         """What the autopilot believes of a thermal (the forecast, or the map of the last replan): its foot, rise

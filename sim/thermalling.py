@@ -84,10 +84,10 @@ class Circling:
 
     def __init__(self, gains: ThermalGains, centring: CentringGains, visit: ThermalVisit, forecast: ThermalForecast,
                  airspeed_mps: float, exit_tangent: complex, wind: complex, ceiling_m: float = math.inf,
-                 nearest_pass: bool = True):
+                 nearest_pass: bool = True, search_floor_m: float = -math.inf):
         self.gains, self.centring, self.visit, self.forecast = gains, centring, visit, forecast
         self.airspeed, self.exit_tangent, self.wind = airspeed_mps, exit_tangent, wind
-        self.ceiling_m, self.nearest_pass = ceiling_m, nearest_pass
+        self.ceiling_m, self.nearest_pass, self.search_floor_m = ceiling_m, nearest_pass, search_floor_m
         self.radius = thermalling_radius(airspeed_mps, abs(wind), gains.bank_deg, centring.max_bank_deg)
         self.one_circle_s = 2 * math.pi * self.radius / airspeed_mps
         self.bank_limit_rad = math.radians(centring.max_bank_deg)
@@ -151,7 +151,7 @@ class Circling:
         course, or after one more circle if the course never lines up; a search that found nothing at once."""
         self.climb += (reading.vario_mps - self.climb) * dt / self.gains.climb_filter_s
         t, height = reading.t, reading.height_m
-        if self._search_over(t):
+        if self._search_over(t, height):
             return "not_found"
         reason = self._reason(t, height)
         course = math.degrees(cmath.phase(reading.ground_velocity / self.exit_tangent))   # rises through 0 as it turns
@@ -168,8 +168,9 @@ class Circling:
         aligned = abs(course) < EXIT_COURSE_DEG
         return self.leaving[0] if aligned or t - self.leaving[1] > 1.5 * self.one_circle_s else None
 
-    def _search_over(self, t: float) -> bool:
-        """Start the search when no lift was found around the forecast centre; True once it has timed out."""
+    def _search_over(self, t: float, height: float) -> bool:
+        """Start the search when no lift was found around the forecast centre; True once it has timed out, or
+        gone below its floor (``search_floor_m``: the height the way on needs)."""
         if self.visit.found:
             return False
         if self.searching_since is None:
@@ -177,7 +178,7 @@ class Circling:
                 self.searching_since = t
             return False
         self.visit.search_time_s = t - self.searching_since
-        return (self.spiral_radius > self.centring.search_radius_m
+        return (self.spiral_radius > self.centring.search_radius_m or height < self.search_floor_m
                 or self.visit.search_time_s >= self.centring.search_time_s)
 
     def _reason(self, t: float, height: float) -> str | None:
