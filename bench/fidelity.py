@@ -4,6 +4,7 @@ model, flown in JSBSim; and the surprise landouts of ``runs/sweeps/thermal-stren
 
     python bench/fidelity.py [--quick] [--workers N]
 
+Every flight flies its first plan (no replanning: the bench measures whether the plan's promise holds).
 A surprise landout is a glider that lands out although its plan was called feasible (a plan the model calls
 infeasible is not flown: it counts as "infeasible", the scenario's answer, not as a landout).
 """
@@ -58,7 +59,7 @@ def fly_case(case: tuple) -> list[dict]:
         path.write_text(scenario_text(layout, model, wind, w_star))
         base = {"model": model, "layout": layout, "wind_mps": wind[0], "from_deg": wind[1], "w_star": w_star}
         try:
-            result = run_mission(path, Path(folder) / "run", record="none")
+            result = run_mission(path, Path(folder) / "run", record="none", replan=False)    # the plan as made
         except InfeasibleScenario:
             return [{**base, "glider": "-", "outcome": "infeasible"}]
         return [{**base, "glider": g["id"], "outcome": g["outcome"], "flown": g["final_height_m"],
@@ -104,7 +105,7 @@ def sweep_landouts(workers: int) -> list[str]:
         sweep = Path(folder) / "sweep.toml"
         text = (ROOT / "runs" / "sweeps" / "thermal-strength.toml").read_text()
         text = text.replace('base = "../thesis/s1.toml"', f'base = "{ROOT / "runs" / "thesis" / "s1.toml"}"')
-        sweep.write_text(text.replace("[vary]", 'energy_model = ["thesis", "physical"]\n[vary]'))
+        sweep.write_text(text.replace("[vary]", 'energy_model = ["thesis", "physical"]\nreplan = [false]\n[vary]'))
         rows = read_results(run_batch(sweep, Path(folder) / "out", workers=workers, record="none", progress=False))
     for model in MODELS:
         mine = [r for r in rows if f"-{model}-" in r["run_id"]]

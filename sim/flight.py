@@ -183,6 +183,10 @@ class Pilot:
         """The interest points still ahead on the route (the current leg's end included)."""
         return {leg.end_id for leg in self.legs[self.leg:] if leg.end_id in self.ip_position} - self.passed_points()
 
+    def climbed_thermals(self) -> set[str]:
+        """The thermals this glider found and climbed (they are not planned again)."""
+        return {v.id for v in self.result.thermals if v.found}
+
     def remaining_sequence(self) -> tuple[str, ...]:
         return tuple(leg.end_id for leg in self.legs[self.leg:])
 
@@ -223,7 +227,7 @@ class Pilot:
         elif self._lift is not None:
             peak, at, height = self._lift
             self._lift = None
-            if not self.replanner.knows_lift_near(self.id, at, reading.t):
+            if not self.replanner.knows_lift_near(self.id, at, height, reading.wind, reading.t):
                 self._lift_reports += 1
                 self.observations.append(lift_report(self.id, self._lift_reports, reading.t, at, height, peak,
                                                      reading.wind, self.known))

@@ -10,7 +10,8 @@ the map had it, lift met in cruise).
 
 A replan is joint: VSP over every glider still gliding (not circling, not landed) from its current state (the
 autopilot's: GPS position, GPS course, altimeter), in the wind the gliders measure, over the interest points
-nobody has passed yet and no circling glider still has to visit, and the thermals the map believes in; EPP from
+nobody has passed yet and no circling glider still has to visit, and the thermals the map believes in that no
+glider has climbed yet (a thermal gives its gain once, as in the plan: VSP lets a thermal serve one glider); EPP from
 each current position and course. A glider whose new plan has no feasible route keeps the one it has (and the
 event says so). A glider that cannot reach its goal above the reserve even alone, with no interest point, is told
 so and sent to its best landing: the goal below the reserve if a route reaches it at all, else the point of its
@@ -97,8 +98,11 @@ class ThermalMap:
         seen = self.observations.get(thermal_id)
         return seen if seen is not None and t - seen.t <= LIFETIME_S else None
 
-    def knows_lift_near(self, at: complex, t: float, default_gain_m: float) -> bool:
-        return any(abs(complex(*th.at) - at) < KNOWN_RADIUS_M for th in self.thermals(t, default_gain_m))
+    def knows_lift_near(self, at: complex, height_m: float, wind: complex, t: float, default_gain_m: float) -> bool:
+        """Is lift felt at ``at``, ``height_m`` up, a thermal the map knows? Its column leans in the wind, so it is
+        compared with each column's centre at that height, not with its foot."""
+        return any(abs(complex(*th.at) + wind * height_m / th.rise_rate_mps - at) < KNOWN_RADIUS_M
+                   for th in self.thermals(t, default_gain_m))
 
 
 @dataclass(frozen=True)
@@ -174,8 +178,8 @@ class Replanner:
         self.landing: set[str] = set()                  # gliders sent to land: no more replans
         self._next_check = {g.id: CHECK_EVERY_S for g in scenario.gliders}
 
-    def knows_lift_near(self, glider: str, at: complex, t: float) -> bool:
-        return self.maps[glider].knows_lift_near(at, t, self.default_gain_m)
+    def knows_lift_near(self, glider: str, at: complex, height_m: float, wind: complex, t: float) -> bool:
+        return self.maps[glider].knows_lift_near(at, height_m, wind, t, self.default_gain_m)
 
     def poll(self, pilots: list, t: float) -> None:
         """Take what the pilots observed, collect the triggers, and replan if any fired for a gliding glider."""
@@ -219,7 +223,8 @@ class Replanner:
     def _plan_for(self, pilots: list, others: list, t: float, thermal_map: ThermalMap) -> None:
         """Plan ``pilots`` jointly; when no joint plan exists, each glider that cannot reach its goal even alone,
         with no interest point, is given its best landing (:meth:`_land`) and the rest are planned again."""
-        thermals = thermal_map.thermals(t, self.default_gain_m)
+        climbed = set().union(*(q.climbed_thermals() for q in pilots + others))
+        thermals = tuple(th for th in thermal_map.thermals(t, self.default_gain_m) if th.id not in climbed)
         trigger = "; ".join(dict.fromkeys(r for p in pilots for r in self.pending.pop(p.id, [])))
         attempt = self._solve(_states(pilots), self._open_points(pilots, others), thermals)
         if attempt.plan is None:
