@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from planner.plans import Plan
 from planner.scenario import Glider, Scenario, Thermal
 
 LIFETIME_S = 1200.0            # an observation is trusted this long
@@ -298,8 +299,8 @@ class Replanner:
 class Attempt:
     """One call of the planner in a replan: the plan (None: infeasible, ``why``), its problem and its time."""
 
-    plan: object | None
-    problem: Scenario | None
+    plan: Plan | None
+    problem: Scenario
     why: str
     latency_s: float
 
