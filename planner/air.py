@@ -73,6 +73,18 @@ def inner_radius(r2: np.ndarray) -> np.ndarray:
     return np.where(r2 < 600.0, 0.0011 * r2 + 0.14, 0.8) * r2
 
 
+def column_centre(foot: complex, wind: complex, height_m: float, rise_rate_mps: float) -> complex:
+    """Where a thermal's column is at a height (x + iy): its foot carried downwind by the wind while its air rises
+    to that height, foot + wind * height / rise rate. The one place of the drift for scalar code (the field's
+    vectorised and compiled forms write it out)."""
+    return foot + wind * (height_m / rise_rate_mps)
+
+
+def column_foot(centre: complex, wind: complex, height_m: float, rise_rate_mps: float) -> complex:
+    """The foot of a column whose centre is seen at ``centre``, ``height_m`` up (``column_centre`` inverted)."""
+    return centre - wind * (height_m / rise_rate_mps)
+
+
 def gaussian_profile(r: np.ndarray, z: np.ndarray, peak: float, radius: float, top: float) -> np.ndarray:
     return np.where(z < top, peak * np.exp(-(r / radius) ** 2), 0.0)
 
@@ -88,6 +100,7 @@ class ThermalField:
                  sink_mps: float = 0.0, area_m2: float | None = None):
         self.thermals = list(thermals)
         self.wind = np.array(wind_mps, dtype=float)
+        self.wind_xy = complex(*wind_mps)
         self.sink_mps = float(sink_mps)
         self.area_m2 = area_m2
         self._index = {t.id: k for k, t in enumerate(self.thermals)}
@@ -125,8 +138,7 @@ class ThermalField:
     def centre_at(self, thermal_id: str, z: float) -> complex:
         """``centre`` for one height, as a complex x + iy (the flight loop's fast path)."""
         t = self.thermals[self._index[thermal_id]]
-        lean = z / t.rise_rate_mps
-        return complex(t.at[0] + lean * self.wind[0], t.at[1] + lean * self.wind[1])
+        return column_centre(complex(*t.at), self.wind_xy, z, t.rise_rate_mps)
 
     # --- updraft -------------------------------------------------------------------------------------
     def updraft(self, x, y, z) -> np.ndarray:

@@ -113,7 +113,7 @@ class Forecast:
     def __init__(self, scenario: Scenario, air: ThermalField | None = None):
         self.scenario, self.settings = scenario, scenario.planner
         self.air = air if air is not None else ThermalField.of(scenario)
-        self.wind = complex(*self.air.wind)
+        self.wind = self.air.wind_xy
         self.polar = GlidePolar(load_polar(scenario.aircraft))
         self.circling_speed = self.settings.cruise_speed_mps
         bank = circling_bank_deg(scenario.aircraft, DEFAULT_BANK_LIMIT_DEG)

@@ -15,7 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
-from planner.air import ThermalField
+from planner.air import ThermalField, column_centre
 from planner.air_point import point_updraft
 from planner.aircraft import load_polar
 from planner.energy import planned_gain, start_height_m
@@ -335,8 +335,8 @@ class Pilot:
         field, thermal = self.forecast, next(t for t in self.known.thermals if t.id == thermal_id)
         forecast_centre = field.centre_at(thermal_id, self.reading.height_m)
         peak = field.updraft_at(forecast_centre.real, forecast_centre.imag, self.reading.height_m) + field.sink_mps
-        foot, lean = complex(*thermal.at), self.reading.wind / thermal.rise_rate_mps
-        return ThermalForecast(lambda z: foot + lean * z, thermal.rise_rate_mps, peak)
+        foot, wind, rise = complex(*thermal.at), self.reading.wind, thermal.rise_rate_mps
+        return ThermalForecast(lambda z: column_centre(foot, wind, z, rise), rise, peak)
 
     def _leave_thermal(self, t: float, height: float, reason: str) -> None:
         circling = self.circling

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from planner.air import column_centre, column_foot
 from planner.plans import Plan
 from planner.scenario import Glider, Scenario, Thermal
 
@@ -102,7 +103,7 @@ class ThermalMap:
     def knows_lift_near(self, at: complex, height_m: float, wind: complex, t: float, default_gain_m: float) -> bool:
         """Is lift felt at ``at``, ``height_m`` up, a thermal the map knows? Its column leans in the wind, so it is
         compared with each column's centre at that height, not with its foot."""
-        return any(abs(complex(*th.at) + wind * height_m / th.rise_rate_mps - at) < KNOWN_RADIUS_M
+        return any(abs(column_centre(complex(*th.at), wind, height_m, th.rise_rate_mps) - at) < KNOWN_RADIUS_M
                    for th in self.thermals(t, default_gain_m))
 
 
@@ -314,7 +315,7 @@ def observation_of(glider: str, visit, forecast, wind: complex) -> Observation:
     exit height) and its strength (the forecast's, scaled by estimated over forecast peak)."""
     if not visit.found or visit.estimate is None:
         return Observation(visit.id, visit.exit_t, glider, False)
-    foot = visit.estimate.centre - wind * visit.exit_height_m / forecast.rise_rate_mps
+    foot = column_foot(visit.estimate.centre, wind, visit.exit_height_m, forecast.rise_rate_mps)
     scale = visit.estimate.strength_mps / max(forecast.strength_mps, 0.1)
     return Observation(visit.id, visit.exit_t, glider, True, (foot.real, foot.imag),
                        forecast.rise_rate_mps * scale)
@@ -330,5 +331,5 @@ def lift_report(glider: str, count: int, t: float, at: complex, height_m: float,
     top = known.thermals[0].size_m if known.thermals else 1200.0
     per_w_star = float(allen_profile(0.0, height_m, 1.0, top)[0])
     w_star = peak_netto_mps / per_w_star if per_w_star > 0 else peak_netto_mps
-    foot = at - wind * height_m / w_star
+    foot = column_foot(at, wind, height_m, w_star)
     return Observation(f"lift-{glider}-{count}", t, glider, True, (foot.real, foot.imag), w_star, new=True)
