@@ -150,7 +150,7 @@ def route_problems(plan: Plan) -> list[str]:
                              f"{float(v.value):.6g} exceeds {v.limit:.6g}")
         if not route.energy_feasible:
             lines.append(f"glider {route.id}: PH route of {route.arc_length_m:.1f} m is beyond its energy "
-                         f"(short by {-route.margin_m:.1f} m of range)")
+                         f"(short by {-route.margin_m:.1f} m of {plan.visits.unit})")
     return lines
 
 

@@ -13,7 +13,10 @@ same model the flight flies through) — and from the aircraft's measured polar 
   from the entry height until the planned gain, the ceiling (the thermal's top or ``[planner] ceiling_m``) or a
   height where it falls below ``min_climb_mps``; no gain at all where it is already below that at entry.
   Circling time is gain / climb, integrated over height; the climb drifts with the wind, so it ends over the
-  thermal's drifted centre at the exit height, where the next leg starts.
+  thermal's drifted centre at the exit height, where the next leg starts. The glider leaves on the next leg's
+  course, which it passes once a circle, so a planned gain is one of the heights at those passes: the one
+  nearest the gain wanted, under the cap (``_at_pass``; the circle turns at a steady rate after a capture turn
+  of CAPTURE_TURN_DEG). Without it a prediction is off by up to a third of a circle's climb.
 * The glider has arrived when within ``ARRIVAL_RADIUS_M`` of its goal (where the flight stops), and its
   predicted arrival height is the height there.
 """
@@ -36,6 +39,9 @@ from planner.scenario import Glider, Scenario, Thermal
 ARRIVAL_RADIUS_M = 30.0          # a glider has reached its goal within this distance of it
 SAMPLE_SPACING_M = 10.0          # along a leg, the model is integrated over pieces about this long
 CLIMB_STEP_M = 2.0               # and a climb over height steps of this size
+#: the circle's capture at a thermal turns the glider this much beyond its steady turn rate (measured on the
+#: section 3.5 and demo flights: 57-64 deg); it places the passes of the next leg's course in time
+CAPTURE_TURN_DEG = 60.0
 
 
 @dataclass(frozen=True)
@@ -192,6 +198,25 @@ class Forecast:
         return ThermalPrediction(thermal_id, entry_height, gain / time if time > 0 else 0.0, gain, time,
                                  (float(centre[0]), float(centre[1])))
 
+    def _at_pass(self, climb: ThermalPrediction, entry: complex, exit: complex) -> ThermalPrediction:
+        """The climb ended where the flight leaves it: at the pass of the exit course (``exit``, a tangent)
+        nearest the planned gain, one pass earlier where that would climb past the thermal's top or the ceiling.
+        A climb cut short by weak lift is left as it is (the flight leaves it as weak, wherever it is)."""
+        t = self.thermals[climb.id]
+        room = min(t.top_m, self.settings.ceiling_m) - climb.entry_height_m
+        if climb.time_s <= 0.0 or climb.gain_m < min(planned_gain(self.scenario, climb.id), room) - CLIMB_STEP_M:
+            return climb
+        lap = 2.0 * math.pi * self.circling_radius / self.circling_speed
+        turn = (math.atan2((exit / entry).imag, (exit / entry).real) - math.radians(CAPTURE_TURN_DEG)) % (2.0 * math.pi)
+        first = turn / (2.0 * math.pi) * lap                       # counter-clockwise circles: the turn is a left one
+        time = first + lap * max(round((climb.time_s - first) / lap), 0)
+        if climb.climb_mps * time > room and time > lap:
+            time -= lap
+        gain = climb.climb_mps * time
+        centre = self.air.centre(climb.id, climb.entry_height_m + gain)
+        return ThermalPrediction(climb.id, climb.entry_height_m, climb.climb_mps, gain, time,
+                                 (float(centre[0]), float(centre[1])))
+
     def centre(self, thermal_id: str, height: float) -> complex:
         return self.air.centre_at(thermal_id, height)
 
@@ -216,6 +241,8 @@ class Forecast:
                 arrival = _height_on_arrival(track, heights, prediction.start_height_m, goal)
             if leg.end_id in self.thermals:
                 climb = self.climb(leg.end_id, height)
+                if k + 1 < len(route.legs):
+                    climb = self._at_pass(climb, complex(track.tangents[-1]), complex(route.legs[k + 1].curve.tangent(np.zeros(1))[0]))
                 thermals.append(climb)
                 height, time = climb.exit_height_m, time + climb.time_s
                 s_parts.append(np.array([s0]))
