@@ -63,7 +63,7 @@ def _plan_in_the_air(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
     check_size(VspProblem.from_scenario(scenario), solver, memory_limit_bytes(scenario))    # before any allocation
     forecast = Forecast(scenario)
     extra, heights = np.zeros(len(scenario.gliders)), None
-    for _ in range(TIGHTENING_ROUNDS):
+    for round_ in range(TIGHTENING_ROUNDS):
         visit_plan, problem, heights = solve_in_height(forecast, SOLVERS[solver], extra, heights)
         if not visit_plan.feasible:
             raise InfeasibleScenario(explain_infeasible(scenario, problem, "in the forecast air"))
@@ -75,7 +75,7 @@ def _plan_in_the_air(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
         short = np.array([max(scenario.planner.reserve_m - r.prediction.lowest_height_m, 0.0) for r in routes.gliders])
         if not short.any():
             break
-        extra += np.where(short > 0, short + 1.0, 0.0)
+        extra += np.where(short > 0, short + 2.0 ** round_, 0.0)      # a growing margin: routes move as plans change
     return Plan(scenario.name, solver, visits, routes)
 
 
