@@ -45,10 +45,27 @@ def test_turn_radius_and_sink_follow_the_turn_equations(sgs126_polar):
             assert t["radius_m"] == pytest.approx(ideal, rel=tolerance)
 
 
+def _leaves(doc, path: str = "") -> dict:
+    """Every value of a TOML document by its path (tables and arrays walked into)."""
+    if isinstance(doc, dict):
+        return {k: v for key, value in doc.items() for k, v in _leaves(value, f"{path}.{key}").items()}
+    if isinstance(doc, list):
+        return {k: v for i, value in enumerate(doc) for k, v in _leaves(value, f"{path}[{i}]").items()}
+    return {path: doc}
+
+
 def test_our_polar_is_reproducible_from_the_command(tmp_path):
+    """The shipped polar is what ``soar polar`` measures: the same keys and texts, and numbers equal up to the
+    last bits (the fit's sums round differently on other CPUs and numpy builds: 1 ulp seen on a new machine)."""
     out = tmp_path / "polar.toml"
     assert main(["polar", OURS, "-o", str(out)]) == 0
-    assert tomllib.loads(out.read_text()) == tomllib.loads(polar_file(OURS).read_text())
+    measured, shipped = _leaves(tomllib.loads(out.read_text())), _leaves(tomllib.loads(polar_file(OURS).read_text()))
+    assert measured.keys() == shipped.keys()
+    for key, value in shipped.items():
+        if isinstance(value, float):
+            assert measured[key] == pytest.approx(value, rel=1e-12, abs=1e-12), key
+        else:
+            assert measured[key] == value, key
 
 
 def test_our_model_has_the_specified_performance():
