@@ -134,13 +134,15 @@ def flights(tmp_path_factory):
 
 @pytest.mark.parametrize("case", ["still", "windy"])
 def test_predicted_arrival_heights_hold_in_the_flight(flights, case):
-    """Within the issue's bound for every glider (20 m); a climb is left on the next leg's course at the pass
-    nearest the planned gain, so it ends within a third of a circle's climb of it (about 6 m here)."""
+    """Within the issue's bounds: 5 m in still air, 10 m in wind (its bound for nine gliders in ten). The plan's
+    gain is the climb at a pass of the next leg's course, where the flight leaves it, so the climb ends within a
+    few metres of it (a sixth of a circle's climb is ~2.5 m here)."""
+    bound = 5.0 if case == "still" else 10.0
     for g in flights[case]["gliders"]:
         assert g["outcome"] == "goal"
-        assert abs(g["predicted_arrival_height_m"] - g["final_height_m"]) <= 20.0, g["id"]
+        assert abs(g["predicted_arrival_height_m"] - g["final_height_m"]) <= bound, g["id"]
         assert all(t["left_because"] == "gain" for t in g["thermals"])
-        assert all(abs(t["achieved_gain_m"] - t["planned_gain_m"]) <= 8.0 for t in g["thermals"])
+        assert all(abs(t["achieved_gain_m"] - t["planned_gain_m"]) <= 3.0 for t in g["thermals"])
 
 
 def test_each_leg_is_flown_at_its_planned_airspeed(flights):
