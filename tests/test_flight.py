@@ -93,7 +93,10 @@ def test_allen_thermal_of_w_star_2_5_gives_the_planned_gain(tmp_path_factory):
     assert code == 0 and glider["outcome"] == "goal"
     (thermal,) = glider["thermals"]
     assert thermal["id"] == "t1" and thermal["left_because"] == "gain"
-    assert 150.0 <= thermal["achieved_gain_m"] < 170.0
+    # the plan's gain is the climb at the pass of the next leg's course nearest the 150 m wanted (a circle climbs
+    # ~25 m here), and the flight leaves there
+    assert abs(thermal["planned_gain_m"] - 150.0) <= 13.0
+    assert thermal["achieved_gain_m"] == pytest.approx(thermal["planned_gain_m"], abs=3.0)
     assert thermal["climb_mps"] > 0.8
 
 
