@@ -28,6 +28,10 @@ from planner.vsp.problem import ProblemTooLarge, VisitPlan, VspProblem
 
 #: rounds of raising a glider's reserve by what its PH route falls short of it under the full model
 TIGHTENING_ROUNDS = 4
+#: rounds of planning the routes again at the heights they meet the thermals, and how far (m) a thermal's column
+#: may still move between rounds
+ROUTE_HEIGHT_ROUNDS = 3
+COLUMN_SETTLED_M = 10.0
 
 
 class InfeasibleScenario(Exception):
@@ -70,13 +74,30 @@ def _plan_in_the_air(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
         visits = visits_of(scenario, visit_plan, problem, "height")
         if vsp_only:
             return Plan(scenario.name, solver, visits)
-        routes = plan_routes(scenario, visit_plan, forecast, heights)
-        routes = replace(routes, gliders=tuple(_with_prediction(scenario, forecast, r) for r in routes.gliders))
+        routes, heights = _routes_at_their_heights(scenario, forecast, visit_plan, heights)
         short = np.array([max(scenario.planner.reserve_m - r.prediction.lowest_height_m, 0.0) for r in routes.gliders])
         if not short.any():
             break
         extra += np.where(short > 0, short + 2.0 ** round_, 0.0)      # a growing margin: routes move as plans change
     return Plan(scenario.name, solver, visits, routes)
+
+
+def _routes_at_their_heights(scenario: Scenario, forecast: Forecast, visit_plan, heights: dict):
+    """EPP with each thermal where its column is at the height the PH route meets it.
+
+    VSP's nominal heights come from straight legs; a PH route is longer and turns, so it meets a thermal lower,
+    and in wind a column leans by wind x height / rise rate: 65 m lower in 6 m/s over a 3 m/s rise is 130 m
+    upwind, a place the glider never finds its lift. The routes are planned again at the heights their own
+    prediction meets the thermals at until the columns move less than COLUMN_SETTLED_M (none in still air)."""
+    for _ in range(ROUTE_HEIGHT_ROUNDS):
+        routes = plan_routes(scenario, visit_plan, forecast, heights)
+        routes = replace(routes, gliders=tuple(_with_prediction(scenario, forecast, r) for r in routes.gliders))
+        met = {t.id: t.entry_height_m for r in routes.gliders for t in r.prediction.thermals}
+        moved = [abs(forecast.centre(k, h) - forecast.centre(k, heights[k])) for k, h in met.items()]
+        if max(moved, default=0.0) <= COLUMN_SETTLED_M:
+            break
+        heights = heights | met
+    return routes, heights
 
 
 def _with_prediction(scenario: Scenario, forecast, route: GliderRoute) -> GliderRoute:

@@ -242,7 +242,8 @@ class Forecast:
             if leg.end_id in self.thermals:
                 climb = self.climb(leg.end_id, height)
                 if k + 1 < len(route.legs):
-                    climb = self._at_pass(climb, complex(track.tangents[-1]), complex(route.legs[k + 1].curve.tangent(np.zeros(1))[0]))
+                    leaving = complex(route.legs[k + 1].curve.tangent(np.zeros(1))[0])
+                    climb = self._at_pass(climb, complex(track.tangents[-1]), leaving)
                 thermals.append(climb)
                 height, time = climb.exit_height_m, time + climb.time_s
                 s_parts.append(np.array([s0]))

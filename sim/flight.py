@@ -149,8 +149,10 @@ class Pilot:
         self.thermal_ids = {t.id for t in known.thermals}
         self.leg_airspeeds = [leg.airspeed_mps or self.speed for leg in route.legs]
         self.planned_gains = {t.id: planned_gain(known, t.id) for t in known.thermals}
+        self.planned_exits: dict[str, float] = {}
         if route.prediction is not None:                        # the physical model says what each climb gives
             self.planned_gains |= {t.id: t.gain_m for t in route.prediction.thermals}
+            self.planned_exits = {t.id: t.exit_height_m for t in route.prediction.thermals}
         self.leg, self.t_leg, self._profile = 0, 0.0, None
 
     # --- what the replanner asks (sim.replanning) --------------------------------------------------------
@@ -308,7 +310,8 @@ class Pilot:
 
     def _enter_thermal(self, state: State, thermal_id: str) -> None:
         self.modes.go(Mode.THERMAL)
-        visit = ThermalVisit(thermal_id, self.planned_gains[thermal_id], state.t, state.height_m)
+        visit = ThermalVisit(thermal_id, self.planned_gains[thermal_id], state.t, state.height_m,
+                             planned_exit_height_m=self.planned_exits.get(thermal_id, math.nan))
         leg_out = self.legs[self.leg]                          # the projection has already moved on to it
         exit_tangent = self.tracker.project(leg_out.curve.p0, self.leg, 0.0).tangent
         self.sensors.restart_netto()                           # the thermal's netto average starts here

@@ -9,10 +9,10 @@ starts again where it was), ``search_radius_m`` is reached or ``search_time_s`` 
 
 The circle is flown around the estimated centre, which moves as the glider climbs through a column that leans
 downwind (wind x climb / rise rate); the guidance steers relative to that motion, so the bank varies only with
-the wind relative to the thermal, within ``max_bank_deg``. It leaves with a reason: ``gain`` (the planned gain,
-at the pass of the next leg's course nearest to it), ``ceiling`` (``[planner] ceiling_m``), ``weak`` (the
-filtered climb below ``weak_climb_mps`` for ``weak_time_s`` after ``settle_s``), ``not_found`` (search timed out,
-left at once) or ``time`` (``max_time_s``).
+the wind relative to the thermal, within ``max_bank_deg``. It leaves with a reason: ``gain`` (the plan's exit
+height, or under the thesis's bookkeeping its gain, at the pass of the next leg's course nearest to it),
+``ceiling`` (``[planner] ceiling_m``), ``weak`` (the filtered climb below ``weak_climb_mps`` for ``weak_time_s``
+after ``settle_s``), ``not_found`` (search timed out, left at once) or ``time`` (``max_time_s``).
 """
 from __future__ import annotations
 
@@ -49,6 +49,16 @@ class ThermalVisit:
     found_height_m: float = math.nan
     search_time_s: float = 0.0
     estimate: ThermalEstimate | None = None
+    planned_exit_height_m: float = math.nan                      # the plan's height on leaving (physical model)
+
+    @property
+    def target_height_m(self) -> float:
+        """Where the climb is done: the plan's exit height, so that a glider met low climbs back onto its plan's
+        heights (its approach to the core is not what the plan flew); under the thesis's bookkeeping, the
+        planned gain above the entry."""
+        if math.isfinite(self.planned_exit_height_m):
+            return self.planned_exit_height_m
+        return self.entry_height_m + self.planned_gain_m
 
     @property
     def achieved_gain_m(self) -> float:
@@ -101,6 +111,7 @@ class Circling:
         self.spiral_radius = self.radius
         self.weak_since: float | None = None
         self.leaving: tuple[str, float] | None = None        # (why, since when) once the climb is done
+        self.in_window = False             # was the last step's course within GAIN_WINDOW_DEG of the exit course?
         self._last_ekf_t = visit.entry_t
 
     # --- measuring ---------------------------------------------------------------------------------------
@@ -155,9 +166,11 @@ class Circling:
             return "not_found"
         reason = self._reason(t, height)
         course = math.degrees(cmath.phase(reading.ground_velocity / self.exit_tangent))   # rises through 0 as it turns
-        missing = self.visit.planned_gain_m - (height - self.visit.entry_height_m)
+        missing = self.visit.target_height_m - height
+        inside, was_inside = abs(course) < GAIN_WINDOW_DEG, self.in_window
+        self.in_window = inside
         if self.nearest_pass:
-            if abs(course) < GAIN_WINDOW_DEG and (missing <= 0.0 or self._window_closing(course, dt, missing)):
+            if (inside and missing <= 0.0) or (was_inside and course >= GAIN_WINDOW_DEG and self._near_enough(missing)):
                 return "gain"
             if reason == "gain":
                 return None
@@ -183,7 +196,7 @@ class Circling:
 
     def _reason(self, t: float, height: float) -> str | None:
         """Why the climb is done, if it is: 'gain', 'ceiling', 'time' or 'weak'."""
-        if height - self.visit.entry_height_m >= self.visit.planned_gain_m:
+        if height >= self.visit.target_height_m:
             return "gain"
         if height >= self.ceiling_m - CEILING_MARGIN_M:
             return "ceiling"
@@ -197,11 +210,11 @@ class Circling:
         self.weak_since = t if self.weak_since is None else self.weak_since
         return "weak" if t - self.weak_since >= self.gains.weak_time_s else None
 
-    def _window_closing(self, course_deg: float, dt: float, missing: float) -> bool:
-        """At the window's last step, is the gain still missing at most half the climb until the next window?"""
-        turn_deg = 360.0 * dt / self.one_circle_s
+    def _near_enough(self, missing: float) -> bool:
+        """Just past the window's end (decided on the first step out of it: the measured course jitters by a
+        degree, more than a step turns): is the gain still missing at most half the climb until the next window?"""
         until_next = (1.0 - 2.0 * GAIN_WINDOW_DEG / 360.0) * self.one_circle_s
-        return course_deg > GAIN_WINDOW_DEG - 2.0 * turn_deg and missing <= max(self.climb, 0.0) * until_next / 2
+        return missing <= max(self.climb, 0.0) * until_next / 2
 
     def finish(self, t: float, height: float, reason: str) -> ThermalVisit:
         v = self.visit
