@@ -9,14 +9,17 @@ report from another glider that changed the thermal map (a dud, a thermal found 
 the map had it, lift met in cruise).
 
 A replan is joint: VSP over every glider still gliding (not circling, not landed) from its current state (the
-autopilot's: GPS position, GPS course, altimeter), in the wind the gliders measure, over the interest points
-nobody has passed yet and no circling glider still has to visit, and the thermals the map believes in that no
-glider has climbed yet (a thermal gives its gain once, as in the plan: VSP lets a thermal serve one glider); EPP from
-each current position and course. A glider whose new plan has no feasible route keeps the one it has (and the
-event says so). A glider that cannot reach its goal above the reserve even alone, with no interest point, is told
-so and sent to its best landing: the goal below the reserve if a route reaches it at all, else the point of its
-plan nearest the goal that it can reach (it flies on along its plan); it is not replanned again, and the others
-are planned without it.
+autopilot's: GPS position, GPS course, altimeter), in the wind the gliders measure, over the interest points nobody
+has passed yet and no circling glider still has to visit, and the thermals the map believes in that no glider has
+climbed yet (a thermal gives its gain once, as in the plan: VSP lets a thermal serve one glider); EPP from each
+current position and course. Thermals a glider has found (or lift met) come first: the team is planned on those
+alone, and on the forecast's unconfirmed thermals too only when no plan brings every glider home without them (a
+forecast thermal may be a dud, 15 % of them in the forecast-errors sweep: a glider that needs none should not stake
+its landing on one, even for another interest point). A glider whose new plan has no feasible route keeps the one it
+has (and the event says so). A glider that cannot reach its goal above the reserve even alone, with no interest
+point, is told so and sent to its best landing: the goal below the reserve if a route reaches it at all, else the
+point of its plan nearest the goal that it can reach (it flies on along its plan); it is not replanned again, and
+the others are planned without it.
 Without sharing each glider replans alone, on its own observations, over the points no other glider is planned to
 visit.
 
@@ -95,6 +98,11 @@ class ThermalMap:
                                         self.forecast[0].size_m if self.forecast else 1200.0,
                                         self.forecast[0].top_m if self.forecast else 1200.0))
         return tuple(believed)
+
+    def confirmed(self, thermal_id: str, t: float) -> bool:
+        """Has a glider found this thermal (or met this lift) within its lifetime?"""
+        seen = self._fresh(thermal_id, t)
+        return seen is not None and seen.found
 
     def _fresh(self, thermal_id: str, t: float) -> Observation | None:
         seen = self.observations.get(thermal_id)
@@ -228,7 +236,8 @@ class Replanner:
         climbed = set().union(*(q.climbed_thermals() for q in pilots + others))
         thermals = tuple(th for th in thermal_map.thermals(t, self.default_gain_m) if th.id not in climbed)
         trigger = "; ".join(dict.fromkeys(r for p in pilots for r in self.pending.pop(p.id, [])))
-        attempt = self._solve(_states(pilots), self._open_points(pilots, others), thermals)
+        attempt = self._solve_confirmed_first(_states(pilots), self._open_points(pilots, others), thermals,
+                                              [th for th in thermals if thermal_map.confirmed(th.id, t)])
         if attempt.plan is None:
             hopeless = pilots if len(pilots) == 1 else [p for p in pilots
                                                          if not self._solve([p.now()], set(), thermals).plan]
@@ -242,6 +251,18 @@ class Replanner:
                 p.event({"t": t, "type": "replan_failed", "trigger": trigger, "detail": attempt.why[:300]})
             return
         self._adopt(attempt, pilots, t, trigger)
+
+    def _solve_confirmed_first(self, states: list[GliderNow], points: set[str], thermals: tuple[Thermal, ...],
+                               confirmed: list[Thermal]) -> Attempt:
+        """The plan on the confirmed thermals alone if it brings every glider home, else on all believed in (the
+        latency reported is both calls')."""
+        if len(confirmed) == len(thermals):
+            return self._solve(states, points, thermals)
+        safe = self._solve(states, points, tuple(confirmed))
+        if safe.plan is not None:
+            return safe
+        attempt = self._solve(states, points, thermals)
+        return replace(attempt, latency_s=attempt.latency_s + safe.latency_s)
 
     def _open_points(self, pilots: list, others: list) -> set[str]:
         """The interest points nobody has passed and no other glider still holds on its route."""

@@ -13,7 +13,7 @@ import tomli_w
 from planner import load_scenario
 from planner.scenario import Thermal
 from sim.modes import Mode
-from sim.replanning import LIFETIME_S, Observation, ThermalMap
+from sim.replanning import LIFETIME_S, GliderNow, Observation, Replanner, ThermalMap
 from soar.cli import main
 
 
@@ -172,6 +172,30 @@ def test_the_thermal_map_drops_duds_moves_found_thermals_and_forgets_old_observa
     assert not team.observe(Observation("t1", 50.0, "g2", False))          # nothing new
     later = {t.id: t for t in team.thermals(50.0 + LIFETIME_S + 1.0, 150.0)}
     assert set(later) == {"t1", "t2"} and later["t2"].at == (500.0, 0.0)   # back to the forecast
+
+
+def case_point_via_a_thermal(goal_m: float) -> dict:
+    """ip1 lies off the way, out of reach without t1's climb; the goal is within a glide when 4 km away, not
+    when 8 km away."""
+    return {"scenario": {"name": "via"}, "planner": {"reserve_m": 40.0, "ceiling_m": 450.0},
+            "glider": [{"id": "g1", "start": [0.0, 0.0], "heading_deg": 90.0, "goal": [goal_m, 0.0],
+                        "altitude_m": 300.0}],
+            "interest_point": [{"id": "ip1", "at": [2400.0, 2500.0]}],
+            "thermal": [{"id": "t1", "at": [1500.0, 0.0], "gain_m": 250.0, "w_star_mps": 2.5, "zi_m": 1000.0}]}
+
+
+@pytest.mark.parametrize("goal_m", [4000.0, 8000.0])
+def test_a_replan_stakes_a_landing_on_an_unconfirmed_thermal_only_when_there_is_no_other_way(tmp_path, goal_m):
+    path = tmp_path / "via.toml"
+    path.write_text(tomli_w.dumps(case_point_via_a_thermal(goal_m)))
+    scenario = load_scenario(path)
+    replanner = Replanner(scenario, None)
+    now = [GliderNow("g1", 0j, 90.0, 300.0, 0j)]
+    forecast_only = replanner._solve_confirmed_first(now, {"ip1"}, scenario.thermals, [])
+    confirmed = replanner._solve_confirmed_first(now, {"ip1"}, scenario.thermals, list(scenario.thermals))
+    assert confirmed.plan.visits.glider("g1").sequence == ("t1", "ip1", "goal")
+    expected = ("goal",) if goal_m == 4000.0 else ("t1", "ip1", "goal")      # home without t1, else with it
+    assert forecast_only.plan.visits.glider("g1").sequence == expected
 
 
 @pytest.mark.parametrize("flag", ["--replan", "--share-thermals"])
