@@ -42,6 +42,8 @@ CLIMB_STEP_M = 2.0               # and a climb over height steps of this size
 #: the circle's capture at a thermal turns the glider this much beyond its steady turn rate (measured on the
 #: section 3.5 and demo flights: 57-64 deg); it places the passes of the next leg's course in time
 CAPTURE_TURN_DEG = 60.0
+#: a route's thermal waypoint farther than this from the column at the height the route meets it gets no climb
+MISPLACED_M = 50.0
 
 
 @dataclass(frozen=True)
@@ -198,6 +200,15 @@ class Forecast:
         return ThermalPrediction(thermal_id, entry_height, gain / time if time > 0 else 0.0, gain, time,
                                  (float(centre[0]), float(centre[1])))
 
+    def _climb_at(self, thermal_id: str, height: float, waypoint: complex) -> ThermalPrediction:
+        """The climb of a route that reaches the thermal at ``waypoint``: none when its column is farther than
+        MISPLACED_M from there at the height it is met (a route planned for another height, in wind: the glider
+        would look for the lift where it is not)."""
+        centre = self.centre(thermal_id, height)
+        if abs(centre - waypoint) > MISPLACED_M:
+            return ThermalPrediction(thermal_id, height, 0.0, 0.0, 0.0, (centre.real, centre.imag))
+        return self.climb(thermal_id, height)
+
     def _at_pass(self, climb: ThermalPrediction, entry: complex, exit: complex) -> ThermalPrediction:
         """The climb ended where the flight leaves it: at the pass of the exit course (``exit``, a tangent)
         nearest the planned gain, one pass earlier where that would climb past the thermal's top or the ceiling.
@@ -240,7 +251,7 @@ class Forecast:
             if k == len(route.legs) - 1:
                 arrival = _height_on_arrival(track, heights, prediction.start_height_m, goal)
             if leg.end_id in self.thermals:
-                climb = self.climb(leg.end_id, height)
+                climb = self._climb_at(leg.end_id, height, complex(leg.curve.control_points()[-1]))
                 if k + 1 < len(route.legs):
                     leaving = complex(route.legs[k + 1].curve.tangent(np.zeros(1))[0])
                     climb = self._at_pass(climb, complex(track.tangents[-1]), leaving)
