@@ -148,3 +148,69 @@ def test_predicted_arrival_heights_hold_in_the_flight(flights, case):
 def test_each_leg_is_flown_at_its_planned_airspeed(flights):
     for g in flights["windy"]["gliders"]:
         assert g["airspeed_error_max_mps"] < 1.5
+
+
+def strong_thermals_in_wind(name: str, wind: tuple[float, float], w_star: float) -> planner.Scenario:
+    scenario = physical(name, wind)
+    thermals = tuple(dataclasses.replace(t, strength_mps=w_star) for t in scenario.thermals)
+    return dataclasses.replace(scenario, thermals=thermals)
+
+
+def thermal_waypoints(route) -> dict:
+    """Each thermal of a route: where the route reaches it, and the height its prediction meets it at."""
+    ends = {leg.end_id: complex(leg.curve.control_points()[-1]) for leg in route.legs}
+    return {t.id: (ends[t.id], t.entry_height_m) for t in route.prediction.thermals}
+
+
+def test_a_route_reaches_each_thermal_where_its_column_is_at_the_height_it_meets_it():
+    """In 6 m/s over a 3 m/s rise a column leans 2 m per metre of height; the PH routes meet the thermals lower
+    than VSP's straight legs (at first 65 m lower: 130 m upwind), so the routes are planned again there."""
+    from planner.planning import COLUMN_SETTLED_M
+
+    scenario = strong_thermals_in_wind("thesis/s2.toml", (270.0, 6.0), 3.0)
+    forecast = Forecast(scenario)
+    plan = planner.plan(scenario)
+    met = [(t, *where) for r in plan.routes.gliders for t, where in thermal_waypoints(r).items()]
+    assert met
+    for thermal, waypoint, height in met:
+        assert abs(forecast.centre(thermal, height) - waypoint) <= COLUMN_SETTLED_M
+
+
+def test_a_route_that_misses_a_column_gets_no_climb_from_it():
+    """Routes planned for heights 150 m off put the thermals 300 m from their columns: no climb is credited."""
+    import numpy as np
+
+    from planner.epp import plan_routes
+    from planner.vsp import SOLVERS
+    from planner.vsp.heights import solve_in_height
+
+    scenario = strong_thermals_in_wind("thesis/s2.toml", (270.0, 6.0), 3.0)
+    forecast = Forecast(scenario)
+    visit_plan, _, heights = solve_in_height(forecast, SOLVERS["dp"], np.zeros(len(scenario.gliders)))
+    routes = plan_routes(scenario, visit_plan, forecast, {k: h + 150.0 for k, h in heights.items()})
+    predictions = [forecast.predict(r, scenario.glider(r.id)) for r in routes.gliders]
+    assert [t for p in predictions for t in p.thermals]
+    assert all(t.gain_m == 0.0 and t.time_s == 0.0 for p in predictions for t in p.thermals)
+
+
+def test_in_a_strong_wind_the_glider_finds_its_thermal_and_arrives_as_predicted(tmp_path):
+    """s2 in 6 m/s from the west with w* 3, in JSBSim: before the routes were planned at the heights they meet
+    the thermals, g1 reached t1's waypoint 125 m downwind of the column, never found it, and landed out where 138 m
+    were predicted."""
+    import tomllib
+
+    import tomli_w
+
+    doc = tomllib.loads((RUNS / "thesis" / "s2.toml").read_text())
+    doc["planner"]["energy_model"] = "physical"
+    doc["planner"].pop("cruise_speed_mps")
+    doc["environment"] = {"wind": {"from_deg": 270.0, "speed_mps": 6.0}}
+    for thermal in doc["thermal"]:
+        thermal["w_star_mps"] = 3.0
+    path = tmp_path / "s2-windy.toml"
+    path.write_text(tomli_w.dumps(doc))
+    assert main(["fly", str(path), "-o", str(tmp_path / "run"), "--rerun", "off", "--replan", "off"]) == 0
+    for g in json.loads((tmp_path / "run" / "summary.json").read_text())["gliders"]:
+        assert g["outcome"] == "goal"
+        assert abs(g["predicted_arrival_height_m"] - g["final_height_m"]) <= 10.0, g["id"]
+        assert all(t["found"] and t["left_because"] == "gain" for t in g["thermals"])
