@@ -422,14 +422,14 @@ def _acceptable(program: _Program, x: np.ndarray, reference_length: float) -> bo
 def optimise_route(problem: RouteProblem, glider_id: str = "") -> GliderRoute:
     """Least-cost PH route of one glider (3.4.7 s.t. 3.4.2-3.4.6); see the module docstring.
 
-    A route of up to SPLIT_LEGS legs is one programme. A longer one splits exactly at its thermals: after a
-    thermal the next leg's w0 is free and no continuity is required there, while the cost and every constraint
-    belong to one leg or one interest-point joint, so the parts between thermals are independent programmes with
-    the same optimum as the whole (a part's time grows about with the square of its legs, measured on
-    survey-100: the parts are much faster). Every part is solved in the route's scale from the route's Hermite start. A shorter route whose one
-    programme ends uncertified is tried split as well (the same optimum from other starts: a loop in one part,
-    a leg start out of the centre's drift in wind, no longer drags the others into a poor local minimum), and
-    the less bad of the two is kept."""
+    A route of up to SPLIT_LEGS legs is one programme. A longer one splits exactly at its thermals: after a thermal
+    the next leg's w0 is free and no continuity is required there, while the cost and every constraint belong to one
+    leg or one interest-point joint, so the parts between thermals are independent programmes with the same optimum
+    as the whole (a part's time grows about with the square of its legs, measured on survey-100: the parts are much
+    faster). Every part is solved in the route's scale from the route's Hermite start. A shorter route whose one
+    programme ends uncertified is tried split as well (the same optimum from other starts: a loop in one part, a leg
+    start out of the centre's drift in wind, no longer drags the others into a poor local minimum), and the less bad
+    of the two is kept."""
     parts = _windows(problem)
     if problem.n_legs > SPLIT_LEGS:
         return _split(problem, parts, glider_id)
