@@ -221,7 +221,9 @@ class Forecast:
         turn = (math.atan2((exit / entry).imag, (exit / entry).real) - math.radians(CAPTURE_TURN_DEG)) % (2.0 * math.pi)
         first = turn / (2.0 * math.pi) * lap                       # counter-clockwise circles: the turn is a left one
         time = first + lap * max(round((climb.time_s - first) / lap), 0)
-        if climb.climb_mps * time > room and time > lap:
+        if climb.climb_mps * time > room:
+            if time <= lap:
+                return climb                     # even the first pass is past the top: the flight leaves there
             time -= lap
         gain = climb.climb_mps * time
         centre = self.air.centre(climb.id, climb.entry_height_m + gain)

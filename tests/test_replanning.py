@@ -18,14 +18,15 @@ from soar.cli import main
 
 
 def case_missing_thermal() -> dict:
-    """g1's planned thermal t1 is not there; t2, off its line, is. Under a 450 m ceiling one climb brings g1
-    home and a second gives it too little to be worth the detour, so the plan takes t1 alone."""
+    """g1's planned thermal t1 is not there; t2, 700 m off its line, is. Under a 450 m ceiling one climb brings
+    g1 home and a second gives it too little to be worth the detour, so the plan takes t1 alone (with t2 nearer,
+    the plan took it too for a few metres, and without replanning g1 climbed back to its plan's height there)."""
     return {"scenario": {"name": "missing"}, "planner": {"reserve_m": 20.0, "ceiling_m": 450.0},
             "glider": [{"id": "g1", "start": [0.0, 0.0], "heading_deg": 90.0, "goal": [8000.0, 0.0],
                         "altitude_m": 300.0}],
             "thermal": [{"id": "t1", "at": [1500.0, 0.0], "gain_m": 250.0, "w_star_mps": 2.5, "zi_m": 1000.0,
                          "actual": {"exists": False}},
-                        {"id": "t2", "at": [1800.0, 400.0], "gain_m": 250.0, "w_star_mps": 2.5, "zi_m": 1000.0}]}
+                        {"id": "t2", "at": [2400.0, 700.0], "gain_m": 250.0, "w_star_mps": 2.5, "zi_m": 1000.0}]}
 
 
 def case_shared_lift() -> dict:
