@@ -94,9 +94,9 @@ def _routes_at_their_heights(scenario: Scenario, forecast: Forecast, visit_plan,
         routes = replace(routes, gliders=tuple(_with_prediction(scenario, forecast, r) for r in routes.gliders))
         met = {t.id: t.entry_height_m for r in routes.gliders for t in r.prediction.thermals}
         moved = [abs(forecast.centre(k, h) - forecast.centre(k, heights[k])) for k, h in met.items()]
+        # settled; or a route that lands before a thermal, which the verdict judges as it is
         if max(moved, default=0.0) <= COLUMN_SETTLED_M or min(met.values(), default=0.0) < 0.0:
-            break                     # settled; or a route that lands before a thermal, judged by the verdict as it is
-
+            break
         heights = heights | met
     return routes, heights
 

@@ -187,8 +187,7 @@ class Forecast:
 
     def climb(self, thermal_id: str, entry_height: float) -> ThermalPrediction:
         t = self.thermals[thermal_id]
-        top = min(t.top_m, self.settings.ceiling_m)
-        target = min(entry_height + planned_gain(self.scenario, thermal_id), top)
+        target = min(entry_height + planned_gain(self.scenario, thermal_id), self._top(t))
         steps = max(0, int(math.ceil((target - entry_height) / CLIMB_STEP_M)))
         edges = np.linspace(entry_height, target, steps + 1) if steps else np.array([entry_height])
         rates = self.climb_rate(t, 0.5 * (edges[1:] + edges[:-1])) if steps else np.zeros(0)
@@ -196,25 +195,31 @@ class Forecast:
         usable = int(weak[0]) if len(weak) else steps
         gain = float(edges[usable] - entry_height)
         time = float(np.sum(np.diff(edges)[:usable] / rates[:usable])) if usable else 0.0
+        return self._ended(thermal_id, entry_height, gain / time if time > 0 else 0.0, gain, time)
+
+    def _top(self, thermal: Thermal) -> float:
+        """No climb above this: the thermal's own top, or the planner's ceiling if lower."""
+        return min(thermal.top_m, self.settings.ceiling_m)
+
+    def _ended(self, thermal_id: str, entry_height: float, climb_mps: float, gain: float,
+               time: float) -> ThermalPrediction:
+        """A climb of ``gain`` from ``entry_height``, ending over the drifted centre at its exit height."""
         centre = self.air.centre(thermal_id, entry_height + gain)
-        return ThermalPrediction(thermal_id, entry_height, gain / time if time > 0 else 0.0, gain, time,
-                                 (float(centre[0]), float(centre[1])))
+        return ThermalPrediction(thermal_id, entry_height, climb_mps, gain, time, (float(centre[0]), float(centre[1])))
 
     def _climb_at(self, thermal_id: str, height: float, waypoint: complex) -> ThermalPrediction:
         """The climb of a route that reaches the thermal at ``waypoint``: none when its column is farther than
         MISPLACED_M from there at the height it is met (a route planned for another height, in wind: the glider
         would look for the lift where it is not)."""
-        centre = self.centre(thermal_id, height)
-        if abs(centre - waypoint) > MISPLACED_M:
-            return ThermalPrediction(thermal_id, height, 0.0, 0.0, 0.0, (centre.real, centre.imag))
+        if abs(self.centre(thermal_id, height) - waypoint) > MISPLACED_M:
+            return self._ended(thermal_id, height, 0.0, 0.0, 0.0)
         return self.climb(thermal_id, height)
 
     def _at_pass(self, climb: ThermalPrediction, entry: complex, exit: complex) -> ThermalPrediction:
         """The climb ended where the flight leaves it: at the pass of the exit course (``exit``, a tangent)
         nearest the planned gain, one pass earlier where that would climb past the thermal's top or the ceiling.
         A climb cut short by weak lift is left as it is (the flight leaves it as weak, wherever it is)."""
-        t = self.thermals[climb.id]
-        room = min(t.top_m, self.settings.ceiling_m) - climb.entry_height_m
+        room = self._top(self.thermals[climb.id]) - climb.entry_height_m
         if climb.time_s <= 0.0 or climb.gain_m < min(planned_gain(self.scenario, climb.id), room) - CLIMB_STEP_M:
             return climb
         lap = 2.0 * math.pi * self.circling_radius / self.circling_speed
@@ -225,10 +230,7 @@ class Forecast:
             if time <= lap:
                 return climb                     # even the first pass is past the top: the flight leaves there
             time -= lap
-        gain = climb.climb_mps * time
-        centre = self.air.centre(climb.id, climb.entry_height_m + gain)
-        return ThermalPrediction(climb.id, climb.entry_height_m, climb.climb_mps, gain, time,
-                                 (float(centre[0]), float(centre[1])))
+        return self._ended(climb.id, climb.entry_height_m, climb.climb_mps, climb.climb_mps * time, time)
 
     def centre(self, thermal_id: str, height: float) -> complex:
         return self.air.centre_at(thermal_id, height)

@@ -109,24 +109,34 @@ def test_an_upwind_goal_out_of_reach_is_infeasible(tmp_path, capsys):
     assert "cannot reach the goal" in capsys.readouterr().err
 
 
-@pytest.fixture(scope="module")
-def flights(tmp_path_factory):
-    """The demo in still air, and s1 in 4 m/s of wind from the north (across its legs), under the physical
-    model, in JSBSim."""
+def physical_file(folder: Path, name: str, source: str, wind: tuple[float, float] | None = None,
+                  w_star: float | None = None) -> Path:
+    """A runs/ scenario file under the physical model at its speeds to fly, in a wind (from compass degrees,
+    speed) and with every thermal's w* set, written to ``folder``."""
     import tomllib
 
     import tomli_w
 
+    doc = tomllib.loads((RUNS / source).read_text())
+    doc["planner"]["energy_model"] = "physical"
+    doc["planner"].pop("cruise_speed_mps")
+    if wind:
+        doc["environment"] = {"wind": {"from_deg": wind[0], "speed_mps": wind[1]}}
+    for thermal in doc["thermal"] if w_star is not None else ():
+        thermal["w_star_mps"] = w_star
+    path = folder / f"{name}.toml"
+    path.write_text(tomli_w.dumps(doc))
+    return path
+
+
+@pytest.fixture(scope="module")
+def flights(tmp_path_factory):
+    """The demo in still air, and s1 in 4 m/s of wind from the north (across its legs), under the physical
+    model, in JSBSim."""
     out = {}
     folder = tmp_path_factory.mktemp("energy")
     for name, source, wind in (("still", "demo.toml", None), ("windy", "thesis/s1.toml", (0.0, 4.0))):
-        doc = tomllib.loads((RUNS / source).read_text())
-        doc["planner"]["energy_model"] = "physical"
-        doc["planner"].pop("cruise_speed_mps")
-        if wind:
-            doc["environment"] = {"wind": {"from_deg": wind[0], "speed_mps": wind[1]}}
-        path = folder / f"{name}.toml"
-        path.write_text(tomli_w.dumps(doc))
+        path = physical_file(folder, name, source, wind)
         assert main(["fly", str(path), "-o", str(folder / name), "--rerun", "off"]) == 0
         out[name] = json.loads((folder / name / "summary.json").read_text())
     return out
@@ -197,18 +207,7 @@ def test_in_a_strong_wind_the_glider_finds_its_thermal_and_arrives_as_predicted(
     """s2 in 6 m/s from the west with w* 3, in JSBSim: before the routes were planned at the heights they meet
     the thermals, g1 reached t1's waypoint 125 m downwind of the column, never found it, and landed out where 138 m
     were predicted."""
-    import tomllib
-
-    import tomli_w
-
-    doc = tomllib.loads((RUNS / "thesis" / "s2.toml").read_text())
-    doc["planner"]["energy_model"] = "physical"
-    doc["planner"].pop("cruise_speed_mps")
-    doc["environment"] = {"wind": {"from_deg": 270.0, "speed_mps": 6.0}}
-    for thermal in doc["thermal"]:
-        thermal["w_star_mps"] = 3.0
-    path = tmp_path / "s2-windy.toml"
-    path.write_text(tomli_w.dumps(doc))
+    path = physical_file(tmp_path, "s2-windy", "thesis/s2.toml", (270.0, 6.0), 3.0)
     assert main(["fly", str(path), "-o", str(tmp_path / "run"), "--rerun", "off", "--replan", "off"]) == 0
     for g in json.loads((tmp_path / "run" / "summary.json").read_text())["gliders"]:
         assert g["outcome"] == "goal"
