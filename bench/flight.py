@@ -2,7 +2,11 @@
 bare JSBSim stepping the same aircraft, their ratio (issue 17's target: >= 0.5), and where a harness step's time
 goes, measured in one run:
 
-    python bench/flight.py [SCENARIO]        (default runs/thesis/s1.toml)
+    python bench/flight.py [SCENARIO] [--guidance-hz HZ]      (default runs/thesis/s1.toml, the flight's own rate)
+
+A step is one JSBSim step (120 Hz); the harness flies a guidance tick of several steps at a time, and JSBSim runs
+the inner loops inside its own step, so "fdm.run" in the parts table includes them while bare JSBSim runs the
+same aircraft with them disengaged.
 
 The per-part table comes from a second, instrumented flight of the same mission: each part's methods are wrapped
 in a timer for that flight only, and "rest" is that flight's wall time less the parts and less the wrappers' own
@@ -12,6 +16,7 @@ harness and the faster kept, so that a burst of load from elsewhere on the machi
 """
 from __future__ import annotations
 
+import argparse
 import sys
 import tempfile
 import time
@@ -24,10 +29,10 @@ import planner  # noqa: E402
 import sim.flight  # noqa: E402
 from planner.air import ThermalField  # noqa: E402
 from planner.scenario import load_scenario  # noqa: E402
-from sim.control import InnerLoops  # noqa: E402
 from sim.flight import FlightConfig, fly_plan  # noqa: E402
 from sim.jsbsim_io import Airframe, InitialState  # noqa: E402
 from sim.route import RouteTracker  # noqa: E402
+from sim.sensors import Sensors  # noqa: E402
 from sim.trim import trim_glider  # noqa: E402
 from soar.record.mcap_log import McapRecorder  # noqa: E402
 from soar.record.rerun_log import RerunRecorder  # noqa: E402
@@ -37,10 +42,11 @@ BARE_STEPS = 60_000
 
 #: the parts of a step: (label, [(class, method), ...]); "rest" is what the step spends outside them
 PARTS = [
-    ("fdm.run (JSBSim)", [(Airframe, "run")]),
+    ("fdm.run (JSBSim, with the inner loops)", [(Airframe, "run")]),
+    ("state read", [(Airframe, "state")]),
     ("thermal field", [(sim.flight, "point_updraft")]),          # the compiled function it returns is timed
     ("route projection", [(RouteTracker, "project")]),
-    ("inner loops", [(InnerLoops, "step")]),
+    ("sensors", [(Sensors, "read")]),
     ("recorders (MCAP + Rerun)", [(McapRecorder, "record"), (McapRecorder, "event"), (McapRecorder, "close"),
                                   (RerunRecorder, "record"), (RerunRecorder, "event"), (RerunRecorder, "close")]),
 ]
@@ -50,19 +56,21 @@ def bare_rate(aircraft: str, steps: int = BARE_STEPS) -> float:
     """Steps per second of ``fdm.run()`` alone, trimmed in still air."""
     airframe = Airframe(aircraft)
     trim_glider(airframe, InitialState(2000.0, 12.0, 90.0))
+    run = airframe.fdm.run
     started = time.perf_counter()
     for _ in range(steps):
-        airframe.run()
+        run()
     return steps / (time.perf_counter() - started)
 
 
-def fly_recorded(scenario_path: Path, scenario, plan, air, folder: Path) -> float:
-    """Wall seconds of one whole mission with both recorders (their set-up excluded, their closing included)."""
+def fly_recorded(scenario_path: Path, scenario, plan, air, folder: Path, config: FlightConfig) -> tuple[float, int]:
+    """Wall seconds of one whole mission with both recorders (their set-up excluded, their closing included), and
+    the JSBSim steps it flew."""
     recorders = (McapRecorder(folder / "b.mcap", scenario, plan, 0, scenario_path, air),
                  RerunRecorder(folder / "b.rrd", scenario, plan, 0, air))
     started = time.perf_counter()
-    fly_plan(scenario, plan, air, recorders=recorders)           # closes the recorders
-    return time.perf_counter() - started
+    flights = fly_plan(scenario, plan, air, config, recorders=recorders)           # closes the recorders
+    return time.perf_counter() - started, sum(f.steps for f in flights)
 
 
 def _timed(label: str, method, seconds: dict, calls: dict):
@@ -88,7 +96,7 @@ def _timer_cost() -> float:
     return (time.perf_counter() - started - seconds["noop"]) / n
 
 
-def instrumented(scenario_path: Path, scenario, plan, air, folder: Path) -> tuple[dict, dict, float]:
+def instrumented(scenario_path: Path, scenario, plan, air, folder: Path, config: FlightConfig) -> tuple[dict, dict, float]:
     """(seconds, calls) per part over a second flight with every part's methods wrapped in a timer, and that
     flight's wall seconds."""
     seconds = {label: 0.0 for label, _ in PARTS}
@@ -103,25 +111,32 @@ def instrumented(scenario_path: Path, scenario, plan, air, folder: Path) -> tupl
             else:
                 setattr(owner, name, _timed(label, method, seconds, calls))
     try:
-        wall = fly_recorded(scenario_path, scenario, plan, air, folder)
+        wall, _ = fly_recorded(scenario_path, scenario, plan, air, folder, config)
     finally:
         for owner, name, method in saved:
             setattr(owner, name, method)
     return seconds, calls, wall
 
 
+def arguments() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", nargs="?", type=Path, default=SCENARIO)
+    parser.add_argument("--guidance-hz", type=float, default=FlightConfig.guidance_hz)
+    return parser.parse_args()
+
+
 def main() -> None:
-    scenario_path = Path(sys.argv[1]) if len(sys.argv) > 1 else SCENARIO
+    args = arguments()
+    scenario_path = args.scenario
     scenario = load_scenario(scenario_path)
     plan = planner.plan(scenario)
     air = ThermalField.of(scenario)
-    config = FlightConfig()
+    config = FlightConfig(guidance_hz=args.guidance_hz)
     with tempfile.TemporaryDirectory() as folder:
         bare = bare_rate(scenario.aircraft)
-        wall = fly_recorded(scenario_path, scenario, plan, air, Path(folder))
+        wall, steps = fly_recorded(scenario_path, scenario, plan, air, Path(folder), config)
         bare = max(bare, bare_rate(scenario.aircraft))
-        seconds, calls, timed_wall = instrumented(scenario_path, scenario, plan, air, Path(folder))
-    steps = calls[PARTS[0][0]]
+        seconds, calls, timed_wall = instrumented(scenario_path, scenario, plan, air, Path(folder), config)
     harness = steps / wall
     overhead = _timer_cost()
     print(f"{scenario_path.name}, {scenario.aircraft}, {len(plan.routes.gliders)} gliders, {steps} steps at "
@@ -139,7 +154,7 @@ def main() -> None:
         print(f"| {label} | {calls[label] / steps:.3f} | {per_call:.2f} | {1e6 * seconds[label] / steps:.2f} |")
     step = timed_wall - sum(calls.values()) * overhead
     rest = step - sum(seconds.values())
-    print(f"| rest (state, geodesy, guidance law, modes, bookkeeping) | 1 | | {1e6 * rest / steps:.2f} |")
+    print(f"| rest (geodesy, guidance law, modes, bookkeeping) | | | {1e6 * rest / steps:.2f} |")
     print(f"| whole step of the instrumented flight, wrappers' cost taken off | | | {1e6 * step / steps:.2f} |")
 
 

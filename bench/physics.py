@@ -1,5 +1,6 @@
-"""Physics benchmark: JSBSim steps per second for our model bare, with the inner loops, and with the updraft
-field evaluated and set every step; updraft evaluations per second, vectorised and one point at a time.
+"""Physics benchmark: JSBSim steps per second for our model bare, with the inner loops (run by JSBSim inside its
+step), and with the updraft field evaluated and set every step; updraft evaluations per second, vectorised and
+one point at a time.
 
     python bench/physics.py
 """
@@ -15,7 +16,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from planner.air import ThermalField  # noqa: E402
 from planner.scenario import Thermal  # noqa: E402
-from sim.control import InnerLoops  # noqa: E402
 from sim.jsbsim_io import Airframe, InitialState  # noqa: E402
 from sim.params import load_params  # noqa: E402
 from sim.trim import trim_glider  # noqa: E402
@@ -30,20 +30,20 @@ def field() -> ThermalField:
 
 
 def steps_per_second(with_loops: bool, with_field: bool) -> float:
+    """JSBSim steps per second; ``with_loops``: the inner loops engaged (JSBSim runs them inside its step);
+    ``with_field``: the state read and the updraft set every step."""
     airframe = Airframe(AIRCRAFT)
     trim = trim_glider(airframe, InitialState(1000.0, 12.0, 90.0))
-    loops = InnerLoops(load_params(AIRCRAFT).inner, trim.elevator, airframe.state().pitch_rad)
+    if with_loops:
+        airframe.engage(load_params(AIRCRAFT).inner, trim.elevator, airframe.state().pitch_rad)
+        airframe.command(0.0, 12.0)
     air = field()
     dt = airframe.dt
     started = time.perf_counter()
     for step in range(STEPS):
-        if with_field or with_loops:
-            state = airframe.state()
         if with_field:
             x, y = 12.0 * step * dt, 0.0                      # the glider flies east at 12 m/s
-            airframe.set_air(air.updraft_at(x, y, state.height_m))
-        if with_loops:
-            airframe.set_controls(*loops.step(state, 0.0, 12.0, dt))
+            airframe.set_air(air.updraft_at(x, y, airframe.state().height_m))
         airframe.run()
     return STEPS / (time.perf_counter() - started)
 

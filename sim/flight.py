@@ -1,9 +1,11 @@
 """Flying a plan in JSBSim: each glider in its own JSBSim instance, from its start, trimmed at the planned cruise
 speed, at a fixed step, through the thermal field, following its PH route (``fly_plan``).
 
-One :class:`Pilot` per glider runs the step: guidance (``sim.guidance``) at ``guidance_hz``, the inner loops
-(``sim.control``) every step, thermalling (``sim.thermalling``) at thermal waypoints, in the modes of
-``sim.modes``. Cross-track statistics are over cruise; the rejoin's largest error is reported apart. Every
+One :class:`Pilot` per glider flies it a guidance tick at a time (``guidance_hz``): it reads the state, feeds
+the physics the field's updraft, steers (``sim.guidance``; thermalling, ``sim.thermalling``, at thermal
+waypoints, in the modes of ``sim.modes``) and lets JSBSim fly the tick's steps, in which JSBSim's own
+flight-control system runs the inner loops (``aircraft/systems/inner-loops.xml``) at every step. Cross-track
+statistics are over cruise; the rejoin's largest error is reported apart. Every
 flight ends with an outcome: ``goal``, ``landed_out``, ``diverged`` (non-finite state) or ``timeout``.
 """
 from __future__ import annotations
@@ -24,7 +26,6 @@ from planner.plans import Plan
 from planner.prediction import height_profile
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
-from sim.control import InnerLoops
 from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
 from sim.guidance import circle_geometry, lateral_bank
 from sim.jsbsim_io import Airframe, InitialState, State
@@ -53,7 +54,7 @@ NO_ESTIMATE = (math.nan,) * 6            # the thermal columns of a record flown
 class FlightConfig:
     dt: float = 1.0 / 120.0
     log_hz: float = 10.0
-    guidance_hz: float = 60.0        # path following and thermalling logic (ArduPilot runs L1 at 50 Hz)
+    guidance_hz: float = 40.0        # path following and thermalling logic (ArduPilot runs L1 at 50 Hz)
     capture_radius_m: float = 30.0
     floor_m: float = 2.0
     ip_tolerance_m: float = 10.0
@@ -89,6 +90,7 @@ class GliderFlight:
     final_height_m: float = 0.0
     rejoin_max_m: float = 0.0
     wall_time_s: float = 0.0
+    steps: int = 0                                       # JSBSim steps flown
 
 
 class Pilot:
@@ -102,12 +104,14 @@ class Pilot:
         self.forecast = forecast if forecast is not None else ThermalField.of(scenario)
         self.params, self.recorders = params, recorders
         self.glider = scenario.glider(route.id)
+        self.goal = complex(*self.glider.goal)
         self.known = scenario                                  # the thermals the autopilot believes in
         self.replanner = None                                  # set by fly_plan when the team replans
         self.observations, self.short_climbs = [], []          # for the replanner, taken at each poll
         self._lift: tuple[float, complex, float] | None = None     # (peak netto, where, height) of lift in cruise
         self._cruise_netto, self._last_netto_t, self._lift_reports = 0.0, 0.0, 0
-        guidance_dt = config.dt * max(1, int(round(1.0 / (config.guidance_hz * config.dt))))
+        self.steps_per_tick = max(1, int(round(1.0 / (config.guidance_hz * config.dt))))
+        self.tick_s = guidance_dt = config.dt * self.steps_per_tick
         polar = load_polar(scenario.aircraft)
         self.best_glide_ratio = polar["best_glide_ratio"]
         self.sensors = Sensors(params.sensors, GlidePolar(polar), seed,
@@ -123,8 +127,8 @@ class Pilot:
         self.leg, self.t_leg = 0, 0.0
         self.circling: Circling | None = None
         self.records: list[FlightRecord] = []
-        self._count, self._log_every = -1, max(1, int(round(1.0 / (config.log_hz * config.dt))))
-        self._guidance_every = max(1, int(round(1.0 / (config.guidance_hz * config.dt))))
+        self._count, self._log_every = -1, max(1, int(round(1.0 / (config.log_hz * guidance_dt))))
+        self._updraft = point_updraft(air)                     # = air.updraft_at, compiled (planner.air_point)
         self.bank, self.projection = 0.0, None
         self._start()
 
@@ -139,7 +143,7 @@ class Pilot:
         if self.wind_east or self.wind_north:                         # then moving with the air
             self.airframe.start(replace(start, gamma_deg=trim.gamma_deg), trim.alpha_deg,
                                 (self.wind_east, self.wind_north))
-        self.loops = InnerLoops(self.params.inner, trim.elevator, self.airframe.state().pitch_rad)
+        self.airframe.engage(self.params.inner, trim.elevator, self.airframe.state().pitch_rad)
         self.result.start_height_m = height
 
     def _take_route(self, route: GliderRoute, known: Scenario, field: ThermalField) -> None:
@@ -244,31 +248,37 @@ class Pilot:
 
     # --- one step ------------------------------------------------------------------------------------
     def step(self) -> bool:
-        """Fly one step; False once the flight has ended."""
+        """Fly one guidance tick; False once the flight has ended."""
         state = self.airframe.state()
         t, height = state.t, state.height_m
         if not state.finite:
             return self._end("diverged", f"non-finite state at t = {t:.2f} s")
         x, y = self.frame.to_local(state.lat_deg, state.lon_deg)
-        here = complex(x, y)
-        updraft = point_updraft(self.air)(x, y, height)        # = air.updraft_at, compiled (planner.air_point)
+        here, ground = complex(x, y), state.ground_velocity
+        updraft = self._tick_updraft(x, y, height, ground, state.climb_mps)
+        self._count += 1
+        self.reading = self.sensors.read(state, here)
+        self.bank, self.projection = self._guidance(state, self.reading)
+        self._track_interest_points(t, here, self.projection)
+        self.airframe.command(self.bank, self.speed if self.mode is Mode.THERMAL else self.leg_airspeeds[self.leg])
+        if self._count % self._log_every == 0:
+            self._record(state, x, y, updraft, self.projection)
+        self.airframe.run(self.steps_per_tick)
+        self.result.steps += self.steps_per_tick
+        self.result.flown_distance_m += abs(ground) * self.tick_s
+        return self._check_end(t, here, height, self.projection)
+
+    def _tick_updraft(self, x: float, y: float, height: float, ground: complex, climb: float) -> float:
+        """Give the physics the actual air's updraft for this tick's steps: the field at the middle of the tick's
+        flight (the midpoint rule: the height gained over the tick is that of the field sampled at every step
+        to second order in the tick, 0.3 m of flight at 40 Hz)."""
+        half = 0.5 * self.tick_s
+        updraft = self._updraft(x + ground.real * half, y + ground.imag * half, height + climb * half)
         if self._count < 0:                                    # the wind once (run_ic set it from the ic/ values),
             self.airframe.set_air(updraft, self.wind_east, self.wind_north)
         else:                                                  # then JSBSim keeps it: the updraft alone
             self.airframe.set_updraft(updraft)
-        ground = state.ground_velocity
-        self._count += 1
-        if self._count % self._guidance_every == 0:           # outer loop at guidance_hz, inner loops every step
-            self.reading = self.sensors.read(state, here)
-            self.bank, self.projection = self._guidance(state, self.reading)
-            self._track_interest_points(t, here, self.projection)
-        airspeed = self.speed if self.mode is Mode.THERMAL else self.leg_airspeeds[self.leg]
-        self.airframe.set_controls(*self.loops.step(state, self.bank, airspeed, self.config.dt))
-        if self._count % self._log_every == 0:
-            self._record(state, x, y, updraft, self.projection)
-        self.airframe.run()
-        self.result.flown_distance_m += abs(ground) * self.config.dt
-        return self._check_end(t, here, height, self.projection)
+        return updraft
 
     def _guidance(self, state: State, reading: Reading) -> tuple[float, Projection | None]:
         """Bank to follow the route (or the thermalling circle), from what the sensors measure."""
@@ -296,7 +306,7 @@ class Pilot:
     def _thermal_guidance(self, reading: Reading) -> float:
         """Circle the estimated centre (or fly the search spiral) relative to the centre's own motion."""
         circling = self.circling
-        dt = self.config.dt * self._guidance_every
+        dt = self.tick_s
         if circling.ekf_due(reading.t):
             circling.measure(reading, self.sensors.netto_since_last(reading.bank_rad))
         centre, radius, drift = circling.target(reading, dt)
@@ -395,8 +405,7 @@ class Pilot:
             recorder.event(self.result.id, event)
 
     def _check_end(self, t: float, here: complex, height: float, projection: Projection | None) -> bool:
-        goal = complex(*self.glider.goal)
-        if abs(here - goal) <= self.config.capture_radius_m:
+        if abs(here - self.goal) <= self.config.capture_radius_m:
             return self._end("goal", f"reached the goal at t = {t:.1f} s, {height:.1f} m above ground")
         if height < self.config.floor_m:
             return self._end("landed_out", self._landout_detail(t, here, projection))

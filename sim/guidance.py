@@ -1,5 +1,5 @@
-"""Lateral guidance (outer loop): following a path given at its nearest point (the inner loops are
-``sim.control``).
+"""Lateral guidance (outer loop): following a path given at its nearest point (the inner loops are JSBSim's:
+``aircraft/systems/inner-loops.xml``).
 
 Everything works in the local math frame (x east, y north, angles counter-clockwise from east, curvature and
 lateral acceleration positive to the left). Following NPFG (PX4), the commanded lateral acceleration is

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import NamedTuple
 
@@ -19,21 +19,21 @@ import jsbsim  # noqa: E402
 
 from planner.aircraft import aircraft_folder  # noqa: E402
 from planner.flight_mechanics import G  # noqa: E402
-from sim.params import AircraftError  # noqa: E402
+from sim.params import AircraftError, InnerGains  # noqa: E402
 from sim.units import FPS, FT, FT2, LBF, SLUG_FT3, m_to_ft, mps_to_fps  # noqa: E402
 
 DEFAULT_DT = 1.0 / 120.0
 
 
 def aircraft_dir(name: str) -> Path:
-    """The folder holding ``name/name.xml``: ours first, then JSBSim's shipped models."""
+    """The folder holding ``name/name.xml``: our ``aircraft`` package. A JSBSim model flies under our autopilot
+    only with our inner loops in it (``<system file="inner-loops"/>``, ``aircraft/systems/inner-loops.xml``), so
+    a model shipped with JSBSim is copied there with that line added (as ``aircraft/sgs126`` is)."""
     ours = aircraft_folder(name)
     if (ours / f"{name}.xml").exists():
         return ours.parent
-    shipped = Path(jsbsim.get_default_root_dir()) / "aircraft"
-    if (shipped / name / f"{name}.xml").exists():
-        return shipped
-    raise AircraftError(f"aircraft {name!r} is neither in {ours.parent} nor shipped with JSBSim")
+    raise AircraftError(f"aircraft {name!r} has no JSBSim model {ours / (name + '.xml')} (a model shipped with "
+                        f"JSBSim flies here once copied there with <system file=\"inner-loops\"/> added)")
 
 
 @dataclass(frozen=True)
@@ -112,7 +112,8 @@ class Airframe:
         root = Path(jsbsim.get_default_root_dir())
         fdm = jsbsim.FGFDMExec(None)
         fdm.set_debug_level(0)
-        if not fdm.load_model_with_paths(name, str(aircraft_dir(name)), str(root / "engine"), str(root / "systems")):
+        folder = aircraft_dir(name)
+        if not fdm.load_model_with_paths(name, str(folder), str(root / "engine"), str(folder / "systems")):
             raise AircraftError(f"JSBSim could not load aircraft {name!r}")
         fdm.set_dt(dt)
         self.fdm, self.name, self.dt = fdm, name, dt
@@ -123,10 +124,14 @@ class Airframe:
                                                          "atmosphere/wind-north-fps"))
         self._controls = tuple(manager.get_node(p) for p in ("fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
                                                               "fcs/elevator-cmd-norm"))
+        self._commands = tuple(manager.get_node(p) for p in ("ap/bank-cmd-rad", "ap/airspeed-cmd-mps"))
 
     # --- stepping and reading ------------------------------------------------------------------------
-    def run(self) -> None:
-        self.fdm.run()
+    def run(self, steps: int = 1) -> None:
+        """``steps`` JSBSim steps (the inner loops run in each)."""
+        run = self.fdm.run
+        for _ in range(steps):
+            run()
 
     @property
     def time_s(self) -> float:
@@ -163,6 +168,21 @@ class Airframe:
         a.set_double_value(aileron)
         r.set_double_value(rudder)
         e.set_double_value(elevator)
+
+    def engage(self, gains: InnerGains, elevator_trim: float, pitch_trim_rad: float) -> None:
+        """Hand the surfaces to the inner loops (``aircraft/systems/inner-loops.xml``, run by JSBSim at every
+        step) with the aircraft's gains, around the trimmed elevator and pitch; from here on ``command`` steers."""
+        fdm = self.fdm
+        for gain in fields(gains):
+            fdm[f"ap/gain/{gain.name}"] = getattr(gains, gain.name)
+        fdm["ap/elevator-trim"], fdm["ap/pitch-trim-rad"] = elevator_trim, pitch_trim_rad
+        fdm["ap/engaged"] = 1.0
+
+    def command(self, bank_rad: float, airspeed_mps: float) -> None:
+        """The inner loops' commands: bank (positive right) and true airspeed. JSBSim keeps them."""
+        bank, airspeed = self._commands
+        bank.set_double_value(bank_rad)
+        airspeed.set_double_value(airspeed_mps)
 
     def set_air(self, updraft_mps: float, wind_east_mps: float = 0.0, wind_north_mps: float = 0.0) -> None:
         """The air motion at the aircraft, updraft positive up (JSBSim's wind-down is negative for rising air).

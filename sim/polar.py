@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.flight_mechanics import DEFAULT_BANK_LIMIT_DEG
-from sim.control import InnerLoops
 from sim.jsbsim_io import Airframe, InitialState
 from sim.params import load_params
 from sim.trim import trim_glider
@@ -41,11 +40,11 @@ def fly_steady(aircraft: str, speed_mps: float, bank_deg: float = 0.0) -> PolarP
     """Trim, then hold speed and bank with the inner loops, and measure sink (and radius in a turn)."""
     airframe = Airframe(aircraft)
     trim = trim_glider(airframe, InitialState(ALTITUDE_M, speed_mps, 90.0, bank_deg))
-    loops = InnerLoops(load_params(aircraft).inner, trim.elevator, airframe.state().pitch_rad)
+    airframe.engage(load_params(aircraft).inner, trim.elevator, airframe.state().pitch_rad)
+    airframe.command(math.radians(bank_deg), speed_mps)
     dt = airframe.dt
     times, heights, headings, speeds = [], [], [], []
     for step in range(int(round((SETTLE_S + MEASURE_S) / dt))):
-        airframe.set_controls(*loops.step(airframe.state(), math.radians(bank_deg), speed_mps, dt))
         airframe.run()
         if step * dt >= SETTLE_S:
             s = airframe.state()

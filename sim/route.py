@@ -3,6 +3,7 @@ aircraft, found by Newton's method on the polynomial, with arc length along the 
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -37,6 +38,7 @@ class RouteTracker:
         self.s_start = route.leg_starts()
         self.length = route.arc_length_m
         self._coeffs = [self._polynomials(leg.curve) for leg in self.legs]
+        self._last: tuple = (-1, math.nan, None)      # (leg, t, (r, r', r'') there) of the last projection
 
     @staticmethod
     def _polynomials(curve: PHQuintic):
@@ -55,7 +57,8 @@ class RouteTracker:
         while True:
             if cold:
                 t = self._coarse(p, leg, t)
-            t, known = self._newton(p, leg, t)
+            last_leg, last_t, known = self._last
+            t, known = self._newton(p, leg, t, known if (leg, t) == (last_leg, last_t) and not cold else None)
             if t >= 1.0 and leg + 1 < len(self.legs):
                 leg, t = leg + 1, 0.0
                 continue
@@ -66,14 +69,17 @@ class RouteTracker:
         grid = np.linspace(t, 1.0, 129)
         return float(grid[np.argmin(np.abs(np.polyval(self._coeffs[leg][0], grid) - p))])
 
-    def _newton(self, p: complex, leg: int, t: float) -> tuple[float, tuple | None]:
+    def _newton(self, p: complex, leg: int, t: float, known: tuple | None = None) -> tuple[float, tuple | None]:
         """Newton on d/dt |r(t) - p|^2 / 2 = 0, steps limited to MAX_NEWTON_STEP and kept only while they bring
-        the curve closer (far from the path the objective is not convex). Returns t and, when the last
-        iteration evaluated them there (the usual ending), r(t), r'(t), r''(t), which the projection reuses."""
+        the curve closer (far from the path the objective is not convex). ``known``: r(t), r'(t), r''(t) at the
+        start, when the last projection ended there (the usual warm start: they are not evaluated again).
+        Returns t and, when the last iteration evaluated them there (the usual ending), r(t), r'(t), r''(t),
+        which the projection reuses."""
         r, d1, d2, _ = self._coeffs[leg]
-        q = _horner(r, t)
+        q, v, a = known or (_horner(r, t), None, None)
         for _ in range(8):
-            v, a = _horner(d1, t), _horner(d2, t)
+            if v is None:
+                v, a = _horner(d1, t), _horner(d2, t)
             f = ((q - p) * v.conjugate()).real
             df = abs(v) ** 2 + ((q - p) * a.conjugate()).real
             step = f / df if df > 0 else f / (abs(v) ** 2 + 1e-12)
@@ -89,12 +95,13 @@ class RouteTracker:
                 return t, (q, v, a)
             if abs(t_new - t) < 1e-10:
                 return t_new, None
-            t, q = t_new, q_new
+            t, q, v = t_new, q_new, None
         return t, None
 
     def _projection(self, p: complex, leg: int, t: float, known: tuple | None = None) -> Projection:
         r, d1, d2, s = self._coeffs[leg]
-        point, velocity, acceleration = known or (_horner(r, t), _horner(d1, t), _horner(d2, t))
+        point, velocity, acceleration = known = known or (_horner(r, t), _horner(d1, t), _horner(d2, t))
+        self._last = (leg, t, known)
         speed = abs(velocity)
         tangent = velocity / speed
         cross = (tangent.conjugate() * (p - point)).imag              # positive: p lies to the left

@@ -9,7 +9,6 @@ import pytest
 
 from planner.aircraft import aircraft_folder, polar_file
 from planner.flight_mechanics import G
-from sim.control import InnerLoops
 from sim.jsbsim_io import Airframe, InitialState
 from sim.params import AircraftError, load_params, read_params
 from sim.polar import measure_polar
@@ -117,11 +116,11 @@ def test_uniform_updraft_gives_updraft_minus_polar_sink(aircraft, speed):
     for w, out in ((0.0, still), (updraft, lifted)):
         airframe = Airframe(aircraft)
         trim = trim_glider(airframe, InitialState(600.0, speed, 90.0))
-        loops = InnerLoops(load_params(aircraft).inner, trim.elevator, airframe.state().pitch_rad)
+        airframe.engage(load_params(aircraft).inner, trim.elevator, airframe.state().pitch_rad)
+        airframe.command(0.0, speed)
         dt = airframe.dt
         for step in range(int(40 / dt)):
             airframe.set_air(w)
-            airframe.set_controls(*loops.step(airframe.state(), 0.0, speed, dt))
             airframe.run()
             if step * dt > 20:
                 out.append(airframe.state().climb_mps)

@@ -3,10 +3,10 @@ planned routes, flown tracks, glider poses), time series of height (planned and 
 bank and climb rate, height against planned arc length, and the event log.
 
 Rows are buffered and sent with ``send_columns`` (per-call ``log`` would cost more than the flight), only the
-rows not sent yet: every SAVE_FLUSH_S (10) simulated seconds when saving, each batch pushed to the file at once,
-so that a SIGKILL loses at most that interval of rows (measured on the demo: ~5 % more run time, within the
-noise of the shared machine, and a 40 % larger file), every LIVE_FLUSH_S simulated seconds when streaming to a
-viewer. One RecordingStream per
+rows not sent yet: every SAVE_FLUSH_S (30) simulated seconds when saving, each batch pushed to the file at once,
+so that a SIGKILL loses at most that interval of rows (measured on s1, per record: 29 us every 10 s, 17 us every
+30 s, 4 us with no flush before the end; the flight loop's own tick is about 100 us), every LIVE_FLUSH_S
+simulated seconds when streaming to a viewer. One RecordingStream per
 mission, its id derived from scenario, seed and glider set, no wall-clock timeline: the same run gives the same recording.
 """
 from __future__ import annotations
@@ -33,7 +33,7 @@ from soar.record import signals_deferred
 from soar.record.common import PlannedHeight, event_text, planned_route_3d, route_samples, thermal_cylinder
 
 LIVE_FLUSH_S = 5.0
-SAVE_FLUSH_S = float(os.environ.get("COOPSOAR_RRD_FLUSH_S", "10.0"))   # simulated seconds a SIGKILL may lose
+SAVE_FLUSH_S = float(os.environ.get("COOPSOAR_RRD_FLUSH_S", "30.0"))   # simulated seconds a SIGKILL may lose
 VIEWER_PORT = 9876
 SERIES = ("height", "planned_height", "energy_error", "airspeed", "bank", "climb")
 COLUMN = {name: k for k, name in enumerate(RECORD_FIELDS)}

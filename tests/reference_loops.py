@@ -1,5 +1,8 @@
-"""Inner control loops of a glider (ArduPilot style: one small class per loop, gains with units in their names
-from the aircraft's parameters, one ``step()`` per tick). A glider has no throttle: airspeed is held by pitch.
+"""The inner loops as they were written in Python (sim/control.py up to b364ba1), kept as the reference the JSBSim
+system that replaced them (aircraft/systems/inner-loops.xml) is tested against: the same gains and arithmetic, run
+from Python before each step instead of by JSBSim inside it (ArduPilot style: one small class per loop, gains
+with units in their names from the aircraft's parameters, one ``step()`` per tick). A glider has no throttle:
+airspeed is held by pitch.
 
 Signs (JSBSim): +elevator = nose down, +aileron = roll right, -rudder opposes +sideslip.
 """
