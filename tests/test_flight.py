@@ -62,11 +62,23 @@ def test_thermals_are_climbed_and_left(thesis_flight):
 
 
 #: the reference flights of s1-s3: (final height m, cross-track RMS m, largest airspeed error m/s) per glider, taken
-#: when the autopilot began to lean a thermal's column in the wind it measures (issue 14; the step of issue 17 had
-#: kept main's b8a50ca flights bit for bit). These tolerances (a few cm, a few mm/s: floating-point noise grown over
-#: a flight, and no more) are what any change meant to leave the flight alone is held to; a change meant to alter
-#: the flight takes the numbers again and says why.
+#: when JSBSim took over the inner loops and the flight went to guidance ticks of 40 Hz (issue 17). These tolerances
+#: (a few cm, a few mm/s: floating-point noise grown over a flight, and no more) are what any change meant to leave
+#: the flight alone is held to; a change meant to alter the flight takes the numbers again and says why.
 REFERENCE_FLIGHT = {
+    "s1": {"g1": (137.9498436241364, 0.4190485784005293, 0.22104970932731405),
+           "g2": (134.25555028182694, 0.47540050158135133, 0.41868157489071045)},
+    "s2": {"g1": (140.1627337553742, 0.5042032956328372, 0.43863895999150415),
+           "g2": (134.25555028182694, 0.47540050158135133, 0.41868157489071045)},
+    "s3": {"g1": (160.58586346340772, 0.3384673171397657, 0.2195938960314514),
+           "g2": (123.33311852330148, 0.4130299371754971, 0.22142003999437243)},
+}
+HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS = 0.05, 0.01, 0.005
+
+#: the same flights before issue 17 (b364ba1: the inner loops in Python before every 120 Hz step, guidance at
+#: 60 Hz, the field set at every step), and how far issue 17's step may take them: measured, at goal within
+#: 0.44 m, cross-track RMS within 0.04 m, the largest airspeed error within 0.01 m/s.
+BEFORE_ISSUE_17 = {
     "s1": {"g1": (137.92941632137237, 0.4228157912208088, 0.21766353552539464),
            "g2": (134.696797372376, 0.43542158522037994, 0.4287951120256004)},
     "s2": {"g1": (140.17059987313516, 0.5049952128476211, 0.4325705987543067),
@@ -74,17 +86,19 @@ REFERENCE_FLIGHT = {
     "s3": {"g1": (160.325930267823, 0.3349797998961813, 0.21522783742609874),
            "g2": (123.37891407318092, 0.4047117704802422, 0.218435401081571)},
 }
-HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS = 0.05, 0.01, 0.005
+ISSUE_17_TOLERANCES = (1.0, 0.1, 0.03)
 
 
-def test_the_flight_is_todays_within_the_stated_tolerances(thesis_flight):
+@pytest.mark.parametrize("reference, tolerances", [
+    (REFERENCE_FLIGHT, (HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS)),
+    (BEFORE_ISSUE_17, ISSUE_17_TOLERANCES)], ids=["today", "before-issue-17"])
+def test_the_flight_is_the_references_within_the_stated_tolerances(thesis_flight, reference, tolerances):
     _, summary, _ = thesis_flight
-    before = REFERENCE_FLIGHT[summary["scenario"]]
+    before = reference[summary["scenario"]]
     for glider in summary["gliders"]:
-        height, cross_track, airspeed = before[glider["id"]]
-        assert glider["final_height_m"] == pytest.approx(height, abs=HEIGHT_TOLERANCE_M)
-        assert glider["cross_track_rms_m"] == pytest.approx(cross_track, abs=CROSS_TRACK_TOLERANCE_M)
-        assert glider["airspeed_error_max_mps"] == pytest.approx(airspeed, abs=AIRSPEED_TOLERANCE_MPS)
+        for value, expected, tolerance in zip((glider["final_height_m"], glider["cross_track_rms_m"],
+                                               glider["airspeed_error_max_mps"]), before[glider["id"]], tolerances):
+            assert value == pytest.approx(expected, abs=tolerance)
 
 
 def test_allen_thermal_of_w_star_2_5_gives_the_planned_gain(tmp_path_factory):
