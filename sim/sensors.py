@@ -55,6 +55,7 @@ class Sensors:
         self._normals, self._next = self._rng.standard_normal(NORMALS_BLOCK).tolist(), 0
         self._gps_error = complex(self._normal(), self._normal()) * noise.gps_error_m
         self._gps_keep = math.exp(-dt / noise.gps_correlation_s)
+        self._gps_walk = math.sqrt(1.0 - self._gps_keep ** 2) * noise.gps_error_m     # keeps the error's variance
         self._wind_keep = math.exp(-dt / noise.wind_filter_s)
         self._airspeed = self._wind = None
         self._vario_sum, self._airspeed_sum, self._count = 0.0, 0.0, 0
@@ -67,15 +68,14 @@ class Sensors:
 
     def read(self, state: State, position: complex) -> Reading:
         """Measure the true state (``position`` its local x + iy); call once per ``dt``."""
-        n = self.noise
-        walk = math.sqrt(1.0 - self._gps_keep ** 2) * n.gps_error_m
-        self._gps_error = self._gps_keep * self._gps_error + walk * complex(self._normal(), self._normal())
-        ground = state.ground_velocity + n.gps_velocity_noise_mps * complex(self._normal(), self._normal())
-        airspeed = state.airspeed_mps + n.airspeed_noise_mps * self._normal()
+        n, normal = self.noise, self._normal
+        self._gps_error = self._gps_keep * self._gps_error + self._gps_walk * complex(normal(), normal())
+        ground = state.ground_velocity + n.gps_velocity_noise_mps * complex(normal(), normal())
+        airspeed = state.airspeed_mps + n.airspeed_noise_mps * normal()
         true_speed = state.airspeed_mps
         previous = self._airspeed if self._airspeed is not None else true_speed
         self._airspeed = true_speed
-        vario = state.climb_mps + true_speed * (true_speed - previous) / (G * self.dt) + n.vario_noise_mps * self._normal()
+        vario = state.climb_mps + true_speed * (true_speed - previous) / (G * self.dt) + n.vario_noise_mps * normal()
         air = airspeed * cmath.exp(1j * (math.pi / 2 - state.heading_rad))      # compass heading to the math frame
         measured_wind = ground - air
         self._wind = measured_wind if self._wind is None else (

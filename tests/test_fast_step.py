@@ -54,22 +54,24 @@ def test_report_from_the_flight_in_memory_equals_the_report_read_back_from_the_m
 
 
 def _mcap_bytes(path: Path, fast: bool) -> bytes:
-    """A file of 3000 messages on three channels over several chunks, out of time order now and then, written
-    through MessageAppender or through mcap's own Writer.add_message."""
+    """A file of 3000 messages on three channels over several chunks, three at a time, out of time order now and
+    then, written through MessageAppender or through mcap's own Writer.add_message."""
     rng = np.random.default_rng(3)
     with open(path, "wb") as f:
         writer = Writer(f, chunk_size=4096, compression=CompressionType.ZSTD)
         writer.start(profile="", library="test")
         schema = writer.register_schema("s", "jsonschema", b"{}")
-        channels = [writer.register_channel(f"/c{k}", "json", schema) for k in range(3)]
+        channels = tuple(writer.register_channel(f"/c{k}", "json", schema) for k in range(3))
         appender = MessageAppender(writer, 4096)
-        for k in range(3000):
-            channel, t = channels[k % 3], int(k * 1e8) + int(rng.integers(0, 3e8))
-            data = orjson.dumps({"k": k, "x": float(rng.normal()), "pad": "x" * int(rng.integers(0, 300))})
+        for k in range(1000):
+            t = int(k * 3e8) + int(rng.integers(0, 9e8))
+            datas = tuple(orjson.dumps({"k": k, "x": float(rng.normal()), "pad": "x" * int(rng.integers(0, 300))})
+                          for _ in channels)
             if fast:
-                appender.add(channel, t, data)
+                appender.add_all(channels, t, datas)
             else:
-                writer.add_message(channel, log_time=t, data=data, publish_time=t)
+                for channel, data in zip(channels, datas):
+                    writer.add_message(channel, log_time=t, data=data, publish_time=t)
         writer.finish()
     return path.read_bytes()
 

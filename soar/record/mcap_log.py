@@ -57,23 +57,26 @@ class MessageAppender:
         self.statistics = writer._Writer__statistics
         self.finalize = writer._Writer__finalize_chunk
 
-    def add(self, channel_id: int, time_ns: int, data: bytes) -> None:
-        """One message at ``time_ns`` (log and publish time alike), sequence 0."""
-        stats, chunk = self.statistics, self.chunk
+    def add_all(self, channel_ids: tuple, time_ns: int, datas: tuple) -> None:
+        """Messages at ``time_ns`` (log and publish time alike, sequence 0), one per channel id, in turn, with the
+        lookups and the file's time span done once: the flight loop logs five messages per record."""
+        stats, chunk, header, chunk_size = self.statistics, self.chunk, self.HEADER, self.chunk_size
         _widen_span(stats, stats.message_count == 0, time_ns)
-        stats.channel_message_counts[channel_id] += 1
-        stats.message_count += 1
-        _widen_span(chunk, chunk.num_messages == 0, time_ns)
-        buffer = chunk.record_writer._buffer
-        index = chunk.message_indices.get(channel_id)
-        if not index:
-            index = chunk.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
-        index.records.append((time_ns, buffer.tell()))
-        chunk.num_messages += 1
-        buffer.write(self.HEADER.pack(5, 22 + len(data), channel_id, 0, time_ns, time_ns))
-        buffer.write(data)
-        if buffer.tell() > self.chunk_size:
-            self.finalize()
+        stats.message_count += len(datas)
+        counts, indices = stats.channel_message_counts, chunk.message_indices
+        for channel_id, data in zip(channel_ids, datas):
+            counts[channel_id] += 1
+            _widen_span(chunk, chunk.num_messages == 0, time_ns)
+            buffer = chunk.record_writer._buffer
+            index = indices.get(channel_id)
+            if not index:
+                index = indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+            index.records.append((time_ns, buffer.tell()))
+            chunk.num_messages += 1
+            buffer.write(header.pack(5, 22 + len(data), channel_id, 0, time_ns, time_ns))
+            buffer.write(data)
+            if buffer.tell() > chunk_size:
+                self.finalize()
 
 
 def ns(t: float) -> int:
@@ -106,7 +109,7 @@ class McapRecorder:
             self._file = open(self.path, "wb")
             self.writer = Writer(self._file, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
             self.writer.start(profile="", library=f"coopsoar {version('coopsoar')}")
-            self._append = MessageAppender(self.writer, CHUNK_BYTES).add
+            self._appender = MessageAppender(self.writer, CHUNK_BYTES)
         try:                                      # a failure or a signal during set-up still closes the file
             self.schemas = {name: self.writer.register_schema(name, "jsonschema", schema_bytes(name))
                             for name in SCHEMAS}
@@ -171,8 +174,9 @@ class McapRecorder:
     # --- per step ------------------------------------------------------------------------------------
     def record(self, glider: str, record: FlightRecord) -> None:
         """The five messages of one record (state, energy, pose, tf, fix), each encoded once with orjson and
-        appended with ``MessageAppender``; the time stamp and the position are built once for all."""
-        state_ch, energy_ch, pose_ch, tf_ch, fix_ch = self.glider_channels.get(glider) or self._glider(glider)
+        appended together with ``MessageAppender.add_all``; the time stamp and the position are built once for
+        all."""
+        channels = self.glider_channels.get(glider) or self._glider(glider)
         state = record._asdict()
         t = record.t
         state["mode_code"] = record.mode
@@ -183,18 +187,19 @@ class McapRecorder:
         rotation = attitude_quaternion(record.heading_rad, record.pitch_rad, record.bank_rad)
         n = ns(t)
         time_stamp = {"sec": n // 1_000_000_000, "nsec": n % 1_000_000_000}
-        dumps, append = orjson.dumps, self._append
+        dumps = orjson.dumps
         try:
-            append(state_ch, n, dumps(state))
-            append(energy_ch, n, dumps({"t": t, "s_m": s, "predicted_height_loss_m": predicted,
-                                        "flown_height_loss_m": flown, "error_m": flown - predicted}))
-            append(pose_ch, n, dumps({"timestamp": time_stamp, "frame_id": "world",
-                                      "pose": {"position": position, "orientation": rotation}}))
-            append(tf_ch, n, dumps({"timestamp": time_stamp, "parent_frame_id": "world", "child_frame_id": glider,
-                                    "translation": position, "rotation": rotation}))
-            append(fix_ch, n, dumps({"timestamp": time_stamp, "frame_id": glider, "latitude": record.lat_deg,
-                                     "longitude": record.lon_deg, "altitude": record.height_m,
-                                     "position_covariance": NO_COVARIANCE, "position_covariance_type": 0}))
+            self._appender.add_all(channels, n, (
+                dumps(state),
+                dumps({"t": t, "s_m": s, "predicted_height_loss_m": predicted, "flown_height_loss_m": flown,
+                       "error_m": flown - predicted}),
+                dumps({"timestamp": time_stamp, "frame_id": "world", "pose": {"position": position,
+                                                                               "orientation": rotation}}),
+                dumps({"timestamp": time_stamp, "parent_frame_id": "world", "child_frame_id": glider,
+                       "translation": position, "rotation": rotation}),
+                dumps({"timestamp": time_stamp, "frame_id": glider, "latitude": record.lat_deg,
+                       "longitude": record.lon_deg, "altitude": record.height_m,
+                       "position_covariance": NO_COVARIANCE, "position_covariance_type": 0})))
         except OSError as exc:            # a full disk: name the file
             raise OSError(exc.errno, exc.strerror or str(exc), str(self.path)) from None
 
