@@ -562,10 +562,16 @@ def _in_the_air(problem: RouteProblem, forecast, heights: dict, seq, n_ip: int, 
     return replace(chain, kappa_max=min(kappas), leg_kappa=kappas, leg_weights=weights, airspeeds=airspeeds)
 
 
-def plan_routes(scenario, vsp_plan, forecast=None, heights: dict | None = None) -> RoutePlan:
-    """EPP for every glider of a feasible VSP plan (see ``route_problems`` for the physical model)."""
+def plan_routes(scenario, vsp_plan, forecast=None, heights: dict | None = None, known: dict | None = None) -> RoutePlan:
+    """EPP for every glider of a feasible VSP plan (see ``route_problems`` for the physical model). ``known``:
+    routes already optimised, by their problem; the new ones are added to it (a planner that plans the team
+    again, with some chains unchanged, optimises only the chains that changed)."""
     started = time.perf_counter()
     problems = route_problems(scenario, vsp_plan, forecast, heights)
-    routes = tuple(optimise_route(p, g.id) for p, g in zip(problems, scenario.gliders))
+    known = {} if known is None else known
+    for p, g in zip(problems, scenario.gliders):
+        if p not in known:
+            known[p] = optimise_route(p, g.id)
+    routes = tuple(known[p] for p in problems)
     return RoutePlan(routes, min(p.kappa_max for p in problems) if problems else 0.0, time.perf_counter() - started,
                      scenario.planner.energy_model)

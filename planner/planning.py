@@ -21,12 +21,13 @@ from planner.plans import GliderVisits, Plan, Visits
 from planner.prediction import Forecast
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
-from planner.vsp import SOLVERS, plan_visits
+from planner.vsp import SOLVERS
 from planner.vsp.guard import check_size, memory_limit_bytes
 from planner.vsp.heights import solve_in_height
 from planner.vsp.problem import ProblemTooLarge, VisitPlan, VspProblem
 
-#: rounds of raising a glider's reserve by what its PH route falls short of it under the full model
+#: rounds of planning again on what the PH routes showed: under the physical model a glider's reserve raised by
+#: what its route falls short of it, under the thesis's bookkeeping each leg flown costing its PH length
 TIGHTENING_ROUNDS = 4
 #: rounds of planning the routes again at the heights they meet the thermals, and how far (m) a thermal's column
 #: may still move between rounds
@@ -48,15 +49,45 @@ def plan(scenario: Scenario, solver: str = "auto", vsp_only: bool = False) -> Pl
 
 
 def _plan_by_distance(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
-    """The thesis's bookkeeping: costs are distances, energies are ranges (height times glide ratio)."""
-    visit_plan = plan_visits(scenario, solver)
+    """The thesis's bookkeeping: costs are distances, energies are ranges (height times glide ratio).
+
+    VSP plans on straight legs; a PH route is longer (a loop to a point beside the start, a long chain of a
+    survey), and can need more range than the straight plan left. Then each leg flown is given its PH length as
+    its cost and the team planned again, so that a sequence found too long is not chosen again, until every
+    route holds its range, no plan is left at the lengths learnt (the last plan is kept, its route flagged) or
+    TIGHTENING_ROUNDS are done. A route whose chain did not change is not optimised again."""
     problem = VspProblem.from_scenario(scenario)
+    check_size(problem, solver, memory_limit_bytes(scenario))
+    visit_plan, routes, known = SOLVERS[solver](problem), None, {}
     if not visit_plan.feasible:
         raise InfeasibleScenario(explain_infeasible(scenario, problem))
-    routes = None if vsp_only else plan_routes(scenario, visit_plan)
-    if routes is not None:
+    for _ in range(0 if vsp_only else TIGHTENING_ROUNDS):
+        routes = plan_routes(scenario, visit_plan, known=known)
         routes = replace(routes, gliders=tuple(_with_energy_check(scenario, r) for r in routes.gliders))
+        if all(r.energy_feasible for r in routes.gliders):
+            break
+        problem = _with_flown_lengths(problem, visit_plan.sequences, routes.gliders)
+        tighter = SOLVERS[solver](problem)
+        if not tighter.feasible:
+            break
+        visit_plan = tighter
     return Plan(scenario.name, solver, visits_of(scenario, visit_plan, problem, "range"), routes)
+
+
+def _with_flown_lengths(problem: VspProblem, sequences, routes) -> VspProblem:
+    """The problem with each leg of these routes costing at least its PH length."""
+    dist, from_start, to_goal, start_goal = (a.copy() for a in (problem.dist, problem.from_start, problem.to_goal,
+                                                                problem.start_goal))
+    for g, (seq, route) in enumerate(zip(sequences, routes)):
+        lengths = [leg.arc_length_m for leg in route.legs]
+        if not seq:
+            start_goal[g] = max(start_goal[g], lengths[0])
+            continue
+        from_start[g, seq[0]] = max(from_start[g, seq[0]], lengths[0])
+        to_goal[g, seq[-1]] = max(to_goal[g, seq[-1]], lengths[-1])
+        for a, b, length in zip(seq, seq[1:], lengths[1:-1]):
+            dist[a, b] = max(dist[a, b], length)
+    return replace(problem, dist=dist, from_start=from_start, to_goal=to_goal, start_goal=start_goal)
 
 
 def _plan_in_the_air(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
@@ -126,8 +157,6 @@ def visits_of(scenario: Scenario, visit_plan: VisitPlan, problem: VspProblem, un
 def _with_energy_check(scenario: Scenario, route: GliderRoute) -> GliderRoute:
     """The route with the VSP energy rule applied to its PH arc lengths: does the glider reach every point
     within the energy there? (and the range left at the goal)."""
-    from dataclasses import replace
-
     thermals = {t.id: t.energy_m for t in scenario.thermals}
     budget, travelled, ok = scenario.glider(route.id).energy_m, 0.0, True
     for leg in route.legs:

@@ -1,27 +1,30 @@
-"""Large missions end to end: 100 waypoints and 4 gliders planned by `soar plan` (VSP and EPP), routes split at
-their thermals, and the infeasibility explanation without dp tables."""
+"""Large missions end to end: 100 waypoints and 4 gliders planned by `soar plan` (VSP and EPP), planned again where
+a PH route needs more range than its straight-line plan left, routes split at their thermals, and the
+infeasibility explanation without dp tables."""
 from __future__ import annotations
 
 import json
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from planner.epp import RouteProblem, _windows, compass_to_complex, kappa_max, optimise_route, optimise_window
-from planner.planning import explain_infeasible
-from planner.scenario import Glider, InterestPoint, Scenario, Thermal, load_scenario
+from planner.planning import explain_infeasible, plan
+from planner.scenario import Glider, InterestPoint, Scenario, Thermal, load_scenario, parse_scenario
 from planner.vsp.problem import VspProblem
 from soar.cli import main
 
-SURVEY = Path(__file__).resolve().parent.parent / "runs" / "checks" / "survey-100.toml"
+RUNS = Path(__file__).resolve().parent.parent / "runs"
+SURVEY = RUNS / "checks" / "survey-100.toml"
 
 
 def test_survey_of_100_waypoints_and_4_gliders_plans_completely(tmp_path):
     out = tmp_path / "plan.json"
-    # exit 3 when a PH route is longer than the range its straight-line VSP plan left (the thesis's bookkeeping
-    # plans to the last metre): the plan is still written whole, and its paths must be valid
-    assert main(["plan", str(SURVEY), "--solver", "lns", "--iterations", "2000", "-o", str(out)]) in (0, 3)
+    # the straight-line VSP plan leaves g3 144 m short of its PH route (the thesis's bookkeeping plans to the
+    # last metre); planned again at the PH lengths its legs showed, every route holds its range
+    assert main(["plan", str(SURVEY), "--solver", "lns", "--iterations", "2000", "-o", str(out)]) == 0
     doc = json.loads(out.read_text())
     scenario = load_scenario(SURVEY)
     assert len(scenario.gliders) == 4 and len(scenario.waypoints) == 100
@@ -38,11 +41,27 @@ def test_survey_of_100_waypoints_and_4_gliders_plans_completely(tmp_path):
         assert [leg["to"] for leg in legs] == sequences[glider["id"]]         # EPP flies the VSP sequence ...
         assert [leg["from"] for leg in legs] == [glider["id"]] + sequences[glider["id"]][:-1]
         assert all(leg["feasible"] and not leg["violations"] for leg in legs)  # ... under every constraint
-        assert glider["feasible"]
+        assert glider["feasible"] and glider["energy_feasible"]
         joined = [np.array(a["control_points"][-1]) for a in legs[:-1]], [np.array(b["control_points"][0]) for b in legs[1:]]
         thermal = [leg["to"] in {t.id for t in scenario.thermals} for leg in legs[:-1]]
         for end, start, at_thermal in zip(*joined, thermal):
             assert at_thermal or np.linalg.norm(end - start) < 1e-6             # continuous at interest points
+
+
+def test_a_sequence_whose_ph_route_is_too_long_is_planned_again_at_its_ph_lengths():
+    """s2 with g1 started at 136 m: the straight-line plan takes ip1, beside the start, on 2120 m of range and the
+    thermal's 2000; the PH route must loop to reach ip1 and is 106 m too long. Planned again with each leg
+    flown costing its PH length, g1 leaves ip1 out and its route holds its range."""
+    doc = tomllib.loads((RUNS / "thesis" / "s2.toml").read_text())
+    doc["glider"][0]["altitude_m"] = 136.0
+    scenario = parse_scenario(doc, "s2-low")
+    straight = plan(scenario, vsp_only=True)
+    assert straight.visits.glider("g1").sequence == ("ip1", "t1", "goal")
+    planned = plan(scenario)
+    g1 = planned.route("g1")
+    assert planned.visits.glider("g1").sequence == ("t1", "goal")
+    assert g1.energy_feasible and g1.margin_m > 0
+    assert all(r.energy_feasible for r in planned.routes.gliders)
 
 
 def _chain(n_legs: int, thermals: set[int], seed: int = 1) -> RouteProblem:
