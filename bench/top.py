@@ -7,11 +7,13 @@ Each instance becomes a VspProblem in TOP units (no thermals; the points ``soar 
 by ``lns`` for ``--time-limit`` seconds of search (no patience stop, so the whole limit is used; numba's start-up
 is not counted); one process, one core. ``--every K`` takes every K-th instance of each set (a stratified sample; 1
 = all 387). Per set: the instances at the best-known score, the mean ratio to it (an instance whose best-known
-score is 0 counts 1) and the mean time to our best. ``--compare N`` also runs, on N instances spread over the sets,
-OR-Tools (optional points as disjunctions with the score as penalty, a distance dimension with per-vehicle capacity
-= tmax, guided local search) and PyVRP (prize-collecting: optional clients with prizes, per-vehicle max_distance),
-each with the same limit; both need integer distances, so legs are rounded to 10^-3 TOP units and every route they
-return is re-checked with exact distances (a route over tmax scores 0). Needs ``pip install -e '.[bench]'``.
+score is 0 counts 1) and the mean time to our best; an instance below its best-known score with at most DP_POINTS
+points within reach is solved exactly by ``dp``, to tell a score the file cannot reach from a miss of the search.
+``--compare N`` also runs, on N instances spread over the sets, OR-Tools (optional points as disjunctions with the
+score as penalty, a distance dimension with per-vehicle capacity = tmax, guided local search) and PyVRP
+(prize-collecting: optional clients with prizes, per-vehicle max_distance), each with the same limit; both need
+integer distances, so legs are rounded to 10^-3 TOP units and every route they return is re-checked with exact
+distances (a route over tmax scores 0). Needs ``pip install -e '.[bench]'``.
 """
 from __future__ import annotations
 
@@ -28,11 +30,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 from planner.top import TopInstance, read_best_known, read_top  # noqa: E402
-from planner.vsp import lns  # noqa: E402
+from planner.vsp import dp, lns  # noqa: E402
 from planner.vsp.problem import VspProblem  # noqa: E402
 
 DATA = ROOT.parent / "shared" / "data" / "top"
 UNIT = 1000          # integer distance units per TOP unit, for OR-Tools and PyVRP
+DP_POINTS = 18       # dp proves the optimum of instances with at most this many points within reach (2 s at most)
 
 
 def instances(every: int) -> list[Path]:
@@ -43,11 +46,14 @@ def instances(every: int) -> list[Path]:
     return chosen
 
 
-def top_problem(instance: TopInstance) -> VspProblem:
+def top_problem(instance: TopInstance, within_reach: bool = False) -> VspProblem:
     """The instance as a VspProblem in TOP units, exactly (no scenario in between: set 7 starts and ends every
-    route at one depot, which a scenario refuses as a leg shorter than 1 m)."""
+    route at one depot, which a scenario refuses as a leg shorter than 1 m); ``within_reach``: only the points
+    that some route start -> point -> end within tmax can visit."""
     dist, scores, clients = geometry(instance)
     goal = len(dist) - 1
+    if within_reach:
+        clients = [i for i in clients if dist[0, i] + dist[i, goal] <= instance.tmax]
     m = instance.n_vehicles
     return VspProblem(n_ip=len(clients), delta=np.zeros(len(clients)), dist=dist[np.ix_(clients, clients)],
                       from_start=np.tile(dist[0, clients], (m, 1)), to_goal=np.tile(dist[clients, goal], (m, 1)),
@@ -60,6 +66,14 @@ def ours(instance: TopInstance, time_limit: float, seed: int) -> dict:
     stats = plan.stats         # a plan without search (no point, or no feasible route at all) has no search stats
     return {"score": plan.total_score, "time_to_best_s": stats.get("time_to_best_s", 0.0),
             "iterations": stats.get("iterations", 0), "bound": stats.get("score_bound", 0.0)}
+
+
+def file_optimum(instance: TopInstance) -> float | None:
+    """The optimal score of the instance as distributed, by ``dp`` over the points within reach, when they are
+    at most DP_POINTS; None otherwise. It tells a best-known score that the file cannot reach (the m = 3 and 4
+    files round tmax to one decimal, e.g. p1.3.h's 40/3 to 13.3) from a miss of the search."""
+    problem = top_problem(instance, within_reach=True)
+    return dp.solve(problem).total_score if problem.n_ip <= DP_POINTS else None
 
 
 def geometry(instance: TopInstance) -> tuple[np.ndarray, np.ndarray, list[int]]:
@@ -144,17 +158,19 @@ def ratio(score: float, best: float) -> float:
 
 
 def set_table(rows: list[dict]) -> list[str]:
-    lines = ["| set | instances | at best-known | mean ratio | min ratio | mean time to best (s) |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| set | instances | at best-known | below it, optimal for the file (dp) | mean ratio | min ratio "
+             "| mean time to best (s) |", "|---|---|---|---|---|---|---|"]
     groups: dict[str, list[dict]] = {}
     for row in rows:
         groups.setdefault(row["name"].split(".")[0], []).append(row)
     for name in [*sorted(groups), "all"]:
         group = rows if name == "all" else groups[name]
         at = sum(r["score"] >= r["best_known"] - 1e-9 for r in group)
+        optimal = sum(r.get("optimum") is not None and r["score"] >= r["optimum"] - 1e-9 for r in group)
         ratios = [ratio(r["score"], r["best_known"]) for r in group]
-        lines.append(f"| {name} | {len(group)} | {at} ({100 * at / len(group):.1f} %) | {statistics.mean(ratios):.4f} "
-                     f"| {min(ratios):.4f} | {statistics.mean(r['time_to_best_s'] for r in group):.2f} |")
+        lines.append(f"| {name} | {len(group)} | {at} ({100 * at / len(group):.1f} %) | {optimal} "
+                     f"| {statistics.mean(ratios):.4f} | {min(ratios):.4f} "
+                     f"| {statistics.mean(r['time_to_best_s'] for r in group):.2f} |")
     return lines
 
 
@@ -177,6 +193,8 @@ def main() -> None:
             continue
         instance = read_top(path)
         row = {"name": path.stem, "best_known": best_known[path.stem], **ours(instance, args.time_limit, args.seed)}
+        if row["score"] < row["best_known"]:
+            row["optimum"] = file_optimum(instance)
         if path in compare:
             row["pyvrp"] = pyvrp_score(instance, args.time_limit, args.seed)
             row["ortools"] = ortools_score(instance, args.time_limit)
