@@ -10,6 +10,7 @@ import pytest
 from strategies import random_mission
 
 from planner.vsp import SOLVERS, choose, dp, exhaustive, lns
+from planner.vsp import _lns_kernel as kernel
 from planner.vsp.bound import score_upper_bound
 from planner.vsp.problem import ProblemTooLarge, VspProblem
 from soar.cli import main
@@ -60,6 +61,26 @@ def test_per_glider_thermal_gain_is_read_per_glider():
     per_glider = np.vstack([problem.delta, np.zeros_like(problem.delta)])
     P = lns.arrays(dataclasses.replace(problem, delta=per_glider, score=problem.score))
     assert P[5].shape == (2, problem.n_wp) and not P[5][1].any() and (P[5][0] == problem.delta).all()
+
+
+def test_pool_combines_routes_met_in_different_plans():
+    # two identical gliders, four points on a line; plan 1 flies (0, 1) and (2), plan 2 flies (2, 3) and (0):
+    # neither visits all four, the pool's recombination (0, 1) + (2, 3) does
+    xy = np.array([[1.0, 0.0], [2.0, 0.0], [1.0, 1.0], [2.0, 1.0]])
+    home = np.tile(np.hypot(*xy.T), (2, 1))
+    problem = VspProblem(n_ip=4, delta=np.zeros(4), dist=np.linalg.norm(xy[:, None] - xy[None], axis=-1),
+                         from_start=home, to_goal=home, start_goal=np.zeros(2), energy=np.full(2, 10.0))
+    P = lns.arrays(problem)
+    pool = lns._RoutePool(P)
+    assert pool.glider_class.tolist() == [0, 0]
+    for routes in [((0, 1), (2,)), ((2, 3), (0,))]:
+        plan = lns.empty_solution(problem)
+        for g, route in enumerate(routes):
+            for p, j in enumerate(route):
+                kernel.insert(P, plan, g, p, j)
+        pool.add(kernel.harvest(plan, pool.buffer, 0))
+    seq, length = pool.combine(time_limit=10.0)
+    assert sorted(tuple(sorted(seq[g, :length[g]])) for g in range(2)) == [(0, 1), (2, 3)]
 
 
 def test_bound_is_above_every_plan():

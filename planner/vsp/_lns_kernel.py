@@ -697,19 +697,53 @@ def improve(P, S):
 
 
 @njit(cache=True)
-def iterate(P, current, best, trial, iterations, temperature, reset_after, since_best):
+def harvest(S, R, filled):
+    """Copy every route of S into the route buffer ``R = (seq, length, glider, cost)`` from row ``filled`` on
+    (the pool of ``planner.vsp.lns`` recombines them); returns the rows filled."""
+    seq, length, cost = S[0], S[1], S[6]
+    for g in range(len(length)):
+        R[0][filled, :length[g]] = seq[g, :length[g]]
+        R[1][filled], R[2][filled], R[3][filled] = length[g], g, cost[g]
+        filled += 1
+    return filled
+
+
+@njit(cache=True)
+def adopt(P, current, best, seq, length):
+    """Make the routes ``seq[g, :length[g]]`` (disjoint and feasible) the current plan, improve it, and keep it as
+    the best when it is better; True then."""
+    owner = current[2]
+    owner[:] = -1
+    for g in range(len(length)):
+        current[0][g, :length[g]] = seq[g, :length[g]]
+        current[1][g] = length[g]
+        owner[seq[g, :length[g]]] = g
+        refresh(P, current, g)
+    improve(P, current)
+    score, cost = totals(P, current)
+    best_score, best_cost = totals(P, best)
+    if better(score, cost, best_score, best_cost):
+        copy_into(best, current)
+        return True
+    return False
+
+
+@njit(cache=True)
+def iterate(P, current, best, trial, iterations, temperature, reset_after, since_best, R):
     """Run ``iterations`` destroy-repair steps with simulated-annealing acceptance.
 
     A worse plan is accepted with probability exp(-loss / temperature), where the loss counts the score lost in
     points of the top score plus the distance added in mean legs of the current plan (so a plan one average leg
     longer is as unwelcome as one losing a top point). After ``reset_after`` steps without a new best the search
-    restarts from the best. Returns (the number of steps without a new best, whether the best changed).
+    restarts from the best. The routes of every trial that scores at most one top point less than the best go
+    to the buffer R (``harvest``). Returns (the number of steps
+    without a new best, whether the best changed, the rows of R filled).
     """
     units = P[6]
     top = max(units.max(), 1)
     cur_score, cur_cost = totals(P, current)
     best_score, best_cost = totals(P, best)
-    found = False
+    found, filled = False, 0
     for _ in range(iterations):
         copy_into(trial, current)
         n_visited = len(visited(trial))
@@ -724,6 +758,8 @@ def iterate(P, current, best, trial, iterations, temperature, reset_after, since
         repair(P, trial, 0.3 * np.random.random(), 3, greed)
         improve(P, trial)
         score, cost = totals(P, trial)
+        if score + top >= best_score:           # the routes of plans near the best: few, and the ones that combine
+            filled = harvest(trial, R, filled)
         accept = not better(cur_score, cur_cost, score, cost)
         if not accept:
             mean_leg = max(cur_cost / (len(visited(current)) + len(current[1])), 1e-9)
@@ -741,4 +777,4 @@ def iterate(P, current, best, trial, iterations, temperature, reset_after, since
             if since_best % reset_after == 0:
                 copy_into(current, best)
                 cur_score, cur_cost = best_score, best_cost
-    return since_best, found
+    return since_best, found, filled

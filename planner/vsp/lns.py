@@ -29,6 +29,8 @@ import itertools
 import time
 
 import numpy as np
+from scipy import sparse
+from scipy.optimize import Bounds, LinearConstraint, milp
 
 from planner.vsp.bound import score_upper_bound
 from planner.vsp.problem import (
@@ -43,6 +45,7 @@ CHUNK = 16                 # iterations between two looks at the clock
 TEMPERATURE = 2.0          # a point of the top score is kept with probability e^-0.5 (restarts from the best bound it)
 RESET_AFTER = 1000         # steps without a new best before the search restarts from the best
 CHAIN_EXPANSIONS = 20000   # work allowed to the thermal-chain search of one glider
+COMBINE_AFTER = 2000       # steps without a new best between two recombinations of the route pool
 
 
 def default_patience(problem: VspProblem) -> int:
@@ -135,13 +138,20 @@ def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int
     kernel.repair(P, current, 0.0, 3, 1.0)
     kernel.improve(P, current)
     best, trial = [tuple(a.copy() for a in current) for _ in range(2)]
-    kernel.iterate(P, current, best, trial, 0, TEMPERATURE, RESET_AFTER, 0)     # compiled (or loaded) here
+    pool = _RoutePool(P)
+    kernel.iterate(P, current, best, trial, 0, TEMPERATURE, RESET_AFTER, 0, pool.buffer)   # compiled (or loaded)
     run = _Run(time.perf_counter(), iterations, patience or default_patience(problem), time_limit)
     while not run.stop():
-        steps = run.next_chunk()
-        run.since_best, found = kernel.iterate(P, current, best, trial, steps, TEMPERATURE, RESET_AFTER,
-                                               run.since_best)
+        steps, before = run.next_chunk(), run.since_best
+        run.since_best, found, filled = kernel.iterate(P, current, best, trial, steps, TEMPERATURE, RESET_AFTER,
+                                                       run.since_best, pool.buffer)
+        pool.add(filled)
         run.done(steps, found)
+        if run.since_best // COMBINE_AFTER > before // COMBINE_AFTER:
+            routes = pool.combine(max(run.time_left(), 0.01))
+            if routes is not None and kernel.adopt(P, current, best, *routes):
+                run.found_best()
+                pool.add(kernel.harvest(best, pool.buffer, 0))
     stats = run.stats(seed) | {"time_s": time.perf_counter() - started, "start_s": run.started - started,
                                "score_bound": score_upper_bound(problem)}
     return plan_from_sequences("lns", problem, _sequences(best), stats)
@@ -150,6 +160,64 @@ def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int
 def _sequences(solution: tuple) -> list[tuple[int, ...]]:
     seq, length = solution[0], solution[1]
     return [tuple(int(j) for j in seq[g, :length[g]]) for g in range(len(length))]
+
+
+class _RoutePool:
+    """Every route the search has met (the cheapest order of each set of waypoints, per class of identical
+    gliders), recombined by a set-packing MIP into the best plan they make: the route pools that the leading
+    Team Orienteering Problem heuristics add to their destroy-and-repair search, since a plan that no single
+    move reaches is often made of routes met in different plans."""
+
+    def __init__(self, P: tuple):
+        legs, energy, delta, units = P[7], P[4], P[5], P[6]
+        classes: dict = {}
+        self.glider_class = np.array([classes.setdefault((legs[g].tobytes(), energy[g], delta[g].tobytes()),
+                                                         len(classes)) for g in range(len(energy))])
+        self.units, self.routes = units, {}
+        rows, n = CHUNK * len(energy), len(units)
+        self.buffer = (np.zeros((rows, n + 1), dtype=np.int64), np.zeros(rows, dtype=np.int64),
+                       np.zeros(rows, dtype=np.int64), np.zeros(rows))
+
+    def add(self, filled: int) -> None:
+        """Take the first ``filled`` routes of the kernel's buffer (``kernel.harvest``)."""
+        seq, length, glider, cost = self.buffer
+        for k in range(filled):
+            route = seq[k, :length[k]]
+            key = (int(self.glider_class[glider[k]]), np.sort(route).tobytes())
+            known = self.routes.get(key)
+            if known is None or cost[k] < known[0]:
+                self.routes[key] = (float(cost[k]), route.copy())
+
+    def combine(self, time_limit: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """The plan of greatest score, then least distance, made of one pooled route per glider, as
+        ``(seq, length)`` for ``kernel.adopt``; None when the MIP finds none within ``time_limit`` seconds (the
+        best plan's routes are in the pool, so there is always one). HiGHS's presolve is off: on these set
+        packings it took 90 % of the time and removed nothing."""
+        columns = [(c, int(self.units[route].sum()), cost, route) for (c, _), (cost, route) in self.routes.items()]
+        n, n_class = len(self.units), int(self.glider_class.max()) + 1
+        counts = np.bincount(self.glider_class, minlength=n_class)
+        rows = [j for _, _, _, route in columns for j in route] + [n + c for c, *_ in columns]
+        cols = [k for k, (*_, route) in enumerate(columns) for _ in route] + list(range(len(columns)))
+        matrix = sparse.csc_array((np.ones(len(rows)), (rows, cols)), shape=(n + n_class, len(columns)))
+        units = np.array([u for _, u, _, _ in columns], dtype=float)
+        cost = np.array([c for _, _, c, _ in columns])
+        objective = -units + cost / (len(self.glider_class) * (cost.max(initial=0.0) + 1.0))   # cost: ties only
+        bound = np.concatenate([np.zeros(n), counts])
+        upper = np.array([1.0 if len(route) else counts[c] for c, _, _, route in columns])
+        result = milp(objective, integrality=np.ones(len(columns)), bounds=Bounds(0.0, upper),
+                      constraints=LinearConstraint(matrix, bound, np.concatenate([np.ones(n), counts])),
+                      options={"time_limit": time_limit, "presolve": False})
+        return None if result.x is None else self._plan(columns, np.rint(result.x).astype(int))
+
+    def _plan(self, columns: list, chosen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        seq = np.zeros((len(self.glider_class), len(self.units) + 1), dtype=np.int64)
+        length = np.zeros(len(self.glider_class), dtype=np.int64)
+        free = {c: list(np.flatnonzero(self.glider_class == c)) for c in set(self.glider_class.tolist())}
+        for (c, _, _, route), times in zip(columns, chosen):
+            for _ in range(times):
+                g = free[c].pop(0)
+                seq[g, :len(route)], length[g] = route, len(route)
+        return seq, length
 
 
 class _Run:
@@ -172,10 +240,18 @@ class _Run:
         steps = min(CHUNK, self.patience - self.since_best)
         return steps if self.iterations is None else min(steps, self.iterations - self.count)
 
+    def time_left(self) -> float:
+        return self.time_limit - (time.perf_counter() - self.started)
+
     def done(self, steps: int, found: bool) -> None:
         self.count += steps
         if found:
             self.best_at, self.best_time = self.count - self.since_best, time.perf_counter() - self.started
+
+    def found_best(self) -> None:
+        """The pool's recombination gave a new best plan, after the last step."""
+        self.since_best = 0
+        self.done(0, True)
 
     def stats(self, seed: int) -> dict:
         return {"time_s": time.perf_counter() - self.started, "iterations": self.count, "seed": seed,
