@@ -79,7 +79,7 @@ def test_pool_combines_routes_met_in_different_plans():
             for p, j in enumerate(route):
                 kernel.insert(P, plan, g, p, j)
         pool.add(kernel.harvest(plan, pool.buffer, 0))
-    seq, length = pool.combine(time_limit=10.0)
+    seq, length = pool.combine(plan, time_limit=10.0)
     assert sorted(tuple(sorted(seq[g, :length[g]])) for g in range(2)) == [(0, 1), (2, 3)]
 
 

@@ -10,7 +10,10 @@ searches that lead the Team Orienteering Problem literature, and PyVRP's route o
   random point, or one whole route), re-inserts interest points greedily by score per added distance (with
   noise), adds a thermal where the net range it gives lets more points in, shortens every route (2-opt, or-opt,
   relocate and swap between gliders, costs always read in the direction flown) and inserts again;
-* acceptance by simulated annealing on the score, restarting from the best after a stretch without progress.
+* acceptance by simulated annealing on the score, restarting from the best after a stretch without progress;
+* a pool of the routes of every plan near the best (``_RoutePool``), recombined by a set-packing MIP after every
+  COMBINE_AFTER steps without a new best: a plan made of routes met in different plans, which no single move
+  reaches (the route pools of the leading TOP heuristics), becomes the current plan.
 
 ``stats["score_bound"]`` is an upper bound on the score of any plan (:mod:`planner.vsp.bound`), so the gap to
 it bounds how far from optimal the answer can be. The moves live in :mod:`planner.vsp._lns_kernel`, compiled
@@ -30,7 +33,7 @@ import time
 
 import numpy as np
 from scipy import sparse
-from scipy.optimize import Bounds, LinearConstraint, milp
+from scipy.optimize import Bounds, LinearConstraint, linprog, milp
 
 from planner.vsp.bound import score_upper_bound
 from planner.vsp.problem import (
@@ -46,6 +49,8 @@ TEMPERATURE = 2.0          # a point of the top score is kept with probability e
 RESET_AFTER = 1000         # steps without a new best before the search restarts from the best
 CHAIN_EXPANSIONS = 20000   # work allowed to the thermal-chain search of one glider
 COMBINE_AFTER = 2000       # steps without a new best between two recombinations of the route pool
+POOL_GROWTH = 1.2          # ... which it waits for until the pool has grown by this factor
+POOL_COLUMNS = 2000        # the routes last added to the pool that a recombination takes
 
 
 def default_patience(problem: VspProblem) -> int:
@@ -147,11 +152,10 @@ def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int
                                                        run.since_best, pool.buffer)
         pool.add(filled)
         run.done(steps, found)
-        if run.since_best // COMBINE_AFTER > before // COMBINE_AFTER:
-            routes = pool.combine(max(run.time_left(), 0.01))
+        if run.since_best // COMBINE_AFTER > before // COMBINE_AFTER and pool.grown():
+            routes = pool.combine(best, max(run.time_left(), 0.01))
             if routes is not None and kernel.adopt(P, current, best, *routes):
                 run.found_best()
-                pool.add(kernel.harvest(best, pool.buffer, 0))
     stats = run.stats(seed) | {"time_s": time.perf_counter() - started, "start_s": run.started - started,
                                "score_bound": score_upper_bound(problem)}
     return plan_from_sequences("lns", problem, _sequences(best), stats)
@@ -163,17 +167,18 @@ def _sequences(solution: tuple) -> list[tuple[int, ...]]:
 
 
 class _RoutePool:
-    """Every route the search has met (the cheapest order of each set of waypoints, per class of identical
-    gliders), recombined by a set-packing MIP into the best plan they make: the route pools that the leading
-    Team Orienteering Problem heuristics add to their destroy-and-repair search, since a plan that no single
-    move reaches is often made of routes met in different plans."""
+    """The routes of the plans near the best that the search has met (``kernel.iterate`` says which; the cheapest
+    order of each set of waypoints, per class of identical gliders), recombined by a set-packing MIP into the best
+    plan they make: the route pools that the leading Team Orienteering Problem heuristics add to their
+    destroy-and-repair search, since a plan that no single move reaches is often made of routes met in different
+    plans."""
 
     def __init__(self, P: tuple):
         legs, energy, delta, units = P[7], P[4], P[5], P[6]
         classes: dict = {}
         self.glider_class = np.array([classes.setdefault((legs[g].tobytes(), energy[g], delta[g].tobytes()),
                                                          len(classes)) for g in range(len(energy))])
-        self.units, self.routes = units, {}
+        self.units, self.routes, self.combined = units, {}, 0
         rows, n = CHUNK * len(energy), len(units)
         self.buffer = (np.zeros((rows, n + 1), dtype=np.int64), np.zeros(rows, dtype=np.int64),
                        np.zeros(rows, dtype=np.int64), np.zeros(rows))
@@ -188,12 +193,28 @@ class _RoutePool:
             if known is None or cost[k] < known[0]:
                 self.routes[key] = (float(cost[k]), route.copy())
 
-    def combine(self, time_limit: float) -> tuple[np.ndarray, np.ndarray] | None:
-        """The plan of greatest score, then least distance, made of one pooled route per glider, as
-        ``(seq, length)`` for ``kernel.adopt``; None when the MIP finds none within ``time_limit`` seconds (the
-        best plan's routes are in the pool, so there is always one). HiGHS's presolve is off: on these set
-        packings it took 90 % of the time and removed nothing."""
-        columns = [(c, int(self.units[route].sum()), cost, route) for (c, _), (cost, route) in self.routes.items()]
+    def grown(self) -> bool:
+        """Whether the pool has grown by POOL_GROWTH since the last recombination, which would find the same
+        plan again (each takes up to 0.5 s on 2000 routes of 60 points)."""
+        return len(self.routes) >= POOL_GROWTH * self.combined
+
+    def combine(self, best: tuple, time_limit: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """The plan of greatest score, then least distance, made of one route per glider from the POOL_COLUMNS
+        routes last added to the pool and the routes of the ``best`` plan (so that there always is one), as
+        ``(seq, length)`` for ``kernel.adopt``; None when HiGHS finds none within ``time_limit`` seconds. The
+        recent routes are those of the region searched now, and their number bounds the MIP's time."""
+        recent = itertools.islice(reversed(self.routes.items()), POOL_COLUMNS)
+        columns = [(c, cost, route) for (c, _), (cost, route) in recent]
+        columns += [(self.glider_class[g], cost, best[0][g, :m].copy())
+                    for g, (m, cost) in enumerate(zip(best[1], best[6]))]
+        columns = [(c, int(self.units[route].sum()), cost, route) for c, cost, route in columns]
+        self.combined = len(self.routes)
+        chosen = _set_packing(*self._model(columns), time_limit)
+        return None if chosen is None else self._plan(columns, chosen)
+
+    def _model(self, columns: list) -> tuple:
+        """The set packing of ``columns``: objective, a row per waypoint (at most once) and a row per glider class
+        (as many routes as gliders), and per route its upper bound (the empty route may serve several)."""
         n, n_class = len(self.units), int(self.glider_class.max()) + 1
         counts = np.bincount(self.glider_class, minlength=n_class)
         rows = [j for _, _, _, route in columns for j in route] + [n + c for c, *_ in columns]
@@ -202,12 +223,8 @@ class _RoutePool:
         units = np.array([u for _, u, _, _ in columns], dtype=float)
         cost = np.array([c for _, _, c, _ in columns])
         objective = -units + cost / (len(self.glider_class) * (cost.max(initial=0.0) + 1.0))   # cost: ties only
-        bound = np.concatenate([np.zeros(n), counts])
         upper = np.array([1.0 if len(route) else counts[c] for c, _, _, route in columns])
-        result = milp(objective, integrality=np.ones(len(columns)), bounds=Bounds(0.0, upper),
-                      constraints=LinearConstraint(matrix, bound, np.concatenate([np.ones(n), counts])),
-                      options={"time_limit": time_limit, "presolve": False})
-        return None if result.x is None else self._plan(columns, np.rint(result.x).astype(int))
+        return objective, matrix[:n], matrix[n:], counts, upper
 
     def _plan(self, columns: list, chosen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         seq = np.zeros((len(self.glider_class), len(self.units) + 1), dtype=np.int64)
@@ -218,6 +235,23 @@ class _RoutePool:
                 g = free[c].pop(0)
                 seq[g, :len(route)], length[g] = route, len(route)
         return seq, length
+
+
+def _set_packing(objective: np.ndarray, packing: sparse.csc_array, assign: sparse.csc_array, counts: np.ndarray,
+                 upper: np.ndarray, time_limit: float) -> np.ndarray | None:
+    """min objective.x s.t. packing.x <= 1, assign.x = counts, 0 <= x <= upper, x integer. The LP relaxation's
+    vertex (dual simplex) is mostly integral on these pools and 4 times faster than HiGHS's MIP (0.16 s against
+    0.63 s on 3000 routes of 60 points), so the MIP runs only when it is not. Presolve is off: on these set
+    packings it took 90 % of the MIP's time and removed nothing."""
+    options = {"time_limit": time_limit, "presolve": False}
+    relaxed = linprog(objective, A_ub=packing, b_ub=np.ones(packing.shape[0]), A_eq=assign, b_eq=counts,
+                      bounds=np.column_stack([np.zeros(len(upper)), upper]), method="highs-ds", options=options)
+    if relaxed.x is not None and np.allclose(relaxed.x, np.rint(relaxed.x), atol=1e-6):
+        return np.rint(relaxed.x).astype(int)
+    result = milp(objective, integrality=np.ones(len(upper)), bounds=Bounds(0.0, upper),
+                  constraints=[LinearConstraint(packing, 0.0, 1.0), LinearConstraint(assign, counts, counts)],
+                  options=options)
+    return None if result.x is None else np.rint(result.x).astype(int)
 
 
 class _Run:
