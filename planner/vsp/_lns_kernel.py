@@ -736,8 +736,8 @@ def iterate(P, current, best, trial, iterations, temperature, reset_after, since
     points of the top score plus the distance added in mean legs of the current plan (so a plan one average leg
     longer is as unwelcome as one losing a top point). After ``reset_after`` steps without a new best the search
     restarts from the best. The routes of every trial that scores at most one top point less than the best go
-    to the buffer R (``harvest``). Returns (the number of steps
-    without a new best, whether the best changed, the rows of R filled).
+    to the buffer R (``harvest``). Returns (the number of steps without a new best, whether the best changed,
+    the rows of R filled).
     """
     units = P[6]
     top = max(units.max(), 1)
