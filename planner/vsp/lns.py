@@ -195,7 +195,7 @@ class _RoutePool:
 
     def grown(self) -> bool:
         """Whether the pool has grown by POOL_GROWTH since the last recombination, which would find the same
-        plan again (each takes up to 0.5 s on 2000 routes of 60 points)."""
+        plan again: each takes 0.01-0.2 s, but up to 2 s when the MIP must run on 2000 routes of 60 points."""
         return len(self.routes) >= POOL_GROWTH * self.combined
 
     def combine(self, best: tuple, time_limit: float) -> tuple[np.ndarray, np.ndarray] | None:
