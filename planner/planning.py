@@ -24,7 +24,7 @@ from planner.scenario import Scenario
 from planner.vsp import SOLVERS
 from planner.vsp.guard import check_size, memory_limit_bytes
 from planner.vsp.heights import solve_in_height
-from planner.vsp.problem import ProblemTooLarge, VisitPlan, VspProblem
+from planner.vsp.problem import ProblemTooLarge, VisitPlan, VspProblem, plan_from_sequences
 
 #: rounds of planning again on what the PH routes showed: under the physical model a glider's reserve raised by
 #: what its route falls short of it, under the thesis's bookkeeping each leg flown costing its PH length
@@ -53,9 +53,11 @@ def _plan_by_distance(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
 
     VSP plans on straight legs; a PH route is longer (a loop to a point beside the start, a long chain of a
     survey), and can need more range than the straight plan left. Then each leg flown is given its PH length as
-    its cost and the team planned again, so that a sequence found too long is not chosen again, until every
-    route holds its range, no plan is left at the lengths learnt (the last plan is kept, its route flagged) or
-    TIGHTENING_ROUNDS are done. A route whose chain did not change is not optimised again."""
+    its cost and each glider short of range is planned again on its own waypoints (the others keep theirs), so
+    that a sequence found too long is not chosen again, until every route holds its range, no plan is left at
+    the lengths learnt (the last plan is kept, its route flagged) or TIGHTENING_ROUNDS are done. Only the
+    routes planned again are optimised again: a team planned afresh would move every chain, and EPP of a
+    100-point survey is most of its planning time."""
     problem = VspProblem.from_scenario(scenario)
     check_size(problem, solver, memory_limit_bytes(scenario))
     visit_plan, routes, known = SOLVERS[solver](problem), None, {}
@@ -67,11 +69,28 @@ def _plan_by_distance(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
         if all(r.energy_feasible for r in routes.gliders):
             break
         problem = _with_flown_lengths(problem, visit_plan.sequences, routes.gliders)
-        tighter = SOLVERS[solver](problem)
-        if not tighter.feasible:
+        short = [g for g, r in enumerate(routes.gliders) if not r.energy_feasible]
+        tighter = _replanned_alone(problem, visit_plan, short, solver)
+        if tighter is None:
             break
         visit_plan = tighter
     return Plan(scenario.name, solver, visits_of(scenario, visit_plan, problem, "range"), routes)
+
+
+def _replanned_alone(problem: VspProblem, visit_plan: VisitPlan, gliders: list[int], solver: str) -> VisitPlan | None:
+    """The plan with these gliders planned again, together, on the waypoints they had (None: no plan there)."""
+    own = sorted(j for g in gliders for j in visit_plan.sequences[g])       # interest points come first
+    index = np.array(own, dtype=int)
+    part = VspProblem(sum(j < problem.n_ip for j in own), problem.delta[index], problem.dist[np.ix_(index, index)],
+                      problem.from_start[np.ix_(gliders, index)], problem.to_goal[np.ix_(gliders, index)],
+                      problem.start_goal[gliders], problem.energy[gliders], problem.score[index])
+    answer = SOLVERS[solver](part)
+    if not answer.feasible:
+        return None
+    sequences = list(visit_plan.sequences)
+    for g, seq in zip(gliders, answer.sequences):
+        sequences[g] = tuple(own[j] for j in seq)
+    return plan_from_sequences(visit_plan.solver, problem, sequences, visit_plan.stats)
 
 
 def _with_flown_lengths(problem: VspProblem, sequences, routes) -> VspProblem:
