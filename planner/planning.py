@@ -21,7 +21,7 @@ from planner.plans import GliderVisits, Plan, Visits
 from planner.prediction import Forecast
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
-from planner.vsp import SOLVERS
+from planner.vsp import SOLVERS, plan_visits
 from planner.vsp.guard import check_size, memory_limit_bytes
 from planner.vsp.heights import solve_in_height
 from planner.vsp.problem import ProblemTooLarge, VisitPlan, VspProblem, plan_from_sequences
@@ -58,9 +58,7 @@ def _plan_by_distance(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
     the lengths learnt (the last plan is kept, its route flagged) or TIGHTENING_ROUNDS are done. Only the
     routes planned again are optimised again: a team planned afresh would move every chain, and EPP of a
     100-point survey is most of its planning time."""
-    problem = VspProblem.from_scenario(scenario)
-    check_size(problem, solver, memory_limit_bytes(scenario))
-    visit_plan, routes, known = SOLVERS[solver](problem), None, {}
+    visit_plan, problem, routes, known = plan_visits(scenario, solver), VspProblem.from_scenario(scenario), None, {}
     if not visit_plan.feasible:
         raise InfeasibleScenario(explain_infeasible(scenario, problem))
     for _ in range(0 if vsp_only else TIGHTENING_ROUNDS):

@@ -5,8 +5,8 @@ One :class:`Pilot` per glider flies it a guidance tick at a time (``guidance_hz`
 the physics the field's updraft, steers (``sim.guidance``; thermalling, ``sim.thermalling``, at thermal
 waypoints, in the modes of ``sim.modes``) and lets JSBSim fly the tick's steps, in which JSBSim's own
 flight-control system runs the inner loops (``aircraft/systems/inner-loops.xml``) at every step. Cross-track
-statistics are over cruise; the rejoin's largest error is reported apart. Every
-flight ends with an outcome: ``goal``, ``landed_out``, ``diverged`` (non-finite state) or ``timeout``.
+statistics are over cruise; the rejoin's largest error is reported apart. Every flight ends with an outcome:
+``goal``, ``landed_out``, ``diverged`` (non-finite state) or ``timeout``.
 """
 from __future__ import annotations
 
@@ -54,7 +54,8 @@ NO_ESTIMATE = (math.nan,) * 6            # the thermal columns of a record flown
 class FlightConfig:
     dt: float = 1.0 / 120.0
     log_hz: float = 10.0
-    guidance_hz: float = 40.0        # path following and thermalling logic (ArduPilot runs L1 at 50 Hz)
+    guidance_hz: float = 40.0        # path following and thermalling logic (divides the 120 Hz physics; 20 Hz
+    #                                  moved still-air arrivals 8 m off their prediction: README, Flight speed)
     capture_radius_m: float = 30.0
     floor_m: float = 2.0
     ip_tolerance_m: float = 10.0

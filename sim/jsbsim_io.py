@@ -1,6 +1,6 @@
-"""Everything that touches JSBSim: loading a model (ours from the ``aircraft`` package, or one shipped with
-JSBSim), initial conditions, and reading and writing its properties — in SI. No other module reads or writes a
-JSBSim property; unit conversion happens here (via ``sim.units``), once.
+"""Everything that touches JSBSim: loading a model (ours, from the ``aircraft`` package: ``sim.params.aircraft_dir``),
+initial conditions, and reading and writing its properties — in SI. No other module reads or writes a JSBSim
+property; unit conversion happens here (via ``sim.units``), once.
 
 :class:`Airframe` is one JSBSim instance seen in SI: ``state()`` reads the flight state, ``set_controls`` and
 ``set_air`` write the surface commands and the air motion. It keeps JSBSim property *nodes*, not names: a node
@@ -17,23 +17,11 @@ from typing import NamedTuple
 os.environ.setdefault("JSBSIM_DEBUG", "0")      # before the import: no banner
 import jsbsim  # noqa: E402
 
-from planner.aircraft import aircraft_folder  # noqa: E402
 from planner.flight_mechanics import G  # noqa: E402
-from sim.params import AircraftError, InnerGains  # noqa: E402
+from sim.params import AircraftError, InnerGains, aircraft_dir  # noqa: E402
 from sim.units import FPS, FT, FT2, LBF, SLUG_FT3, m_to_ft, mps_to_fps  # noqa: E402
 
 DEFAULT_DT = 1.0 / 120.0
-
-
-def aircraft_dir(name: str) -> Path:
-    """The folder holding ``name/name.xml``: our ``aircraft`` package. A JSBSim model flies under our autopilot
-    only with our inner loops in it (``<system file="inner-loops"/>``, ``aircraft/systems/inner-loops.xml``), so
-    a model shipped with JSBSim is copied there with that line added (as ``aircraft/sgs126`` is)."""
-    ours = aircraft_folder(name)
-    if (ours / f"{name}.xml").exists():
-        return ours.parent
-    raise AircraftError(f"aircraft {name!r} has no JSBSim model {ours / (name + '.xml')} (a model shipped with "
-                        f"JSBSim flies here once copied there with <system file=\"inner-loops\"/> added)")
 
 
 @dataclass(frozen=True)

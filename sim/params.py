@@ -143,15 +143,20 @@ def _value(path, where: str, entry) -> float:
     return float(value)
 
 
+def aircraft_dir(name: str) -> Path:
+    """The folder holding ``name/name.xml``: our ``aircraft`` package. A JSBSim model flies under our autopilot
+    only with our inner loops in it (``<system file="inner-loops"/>``, ``aircraft/systems/inner-loops.xml``), so
+    a model shipped with JSBSim is copied there with that line added (as ``aircraft/sgs126`` is). Raises
+    AircraftError."""
+    ours = aircraft_folder(name)
+    if (ours / f"{name}.xml").exists():
+        return ours.parent
+    raise AircraftError(f"aircraft {name!r} has no JSBSim model {ours / (name + '.xml')} (a model shipped with "
+                        f"JSBSim flies here once copied there with <system file=\"inner-loops\"/> added)")
+
+
 def check_flyable(aircraft: str) -> AircraftParams:
     """What ``soar fly`` needs of an aircraft, checked without starting JSBSim (``soar plan`` checks the same):
-    a JSBSim model (ours, or one shipped with JSBSim) and valid autopilot parameters. Raises AircraftError."""
-    from importlib.util import find_spec
-
-    ours = aircraft_folder(aircraft)
-    if not (ours / f"{aircraft}.xml").exists():
-        spec = find_spec("jsbsim")                  # where JSBSim lives, without importing it
-        roots = [Path(p) for p in (spec.submodule_search_locations or [])] if spec else []
-        if not any((root / "aircraft" / aircraft / f"{aircraft}.xml").exists() for root in roots):
-            raise AircraftError(f"aircraft {aircraft!r} is neither in {ours.parent} nor shipped with JSBSim")
+    our JSBSim model of it and valid autopilot parameters. Raises AircraftError."""
+    aircraft_dir(aircraft)
     return load_params(aircraft)

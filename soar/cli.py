@@ -160,7 +160,7 @@ def _check(args: argparse.Namespace) -> int:
 
 def _polar(args: argparse.Namespace) -> int:
     from planner.aircraft import polar_file
-    from sim.jsbsim_io import aircraft_dir
+    from sim.params import aircraft_dir
     from sim.polar import measure_polar
     from soar.pictures import draw_polar
 
@@ -269,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("folder")
     check.set_defaults(run=_check)
     polar = commands.add_parser("polar", help="measure an aircraft's glide polar by flying it in JSBSim")
-    polar.add_argument("aircraft", help="our model (aircraft/NAME) or one shipped with JSBSim, e.g. sgs126")
+    polar.add_argument("aircraft", help="one of our models (aircraft/NAME), e.g. coopsoar-uav or sgs126")
     polar.add_argument("-o", "--output", help="polar TOML (default aircraft/NAME/polar.toml)")
     polar.add_argument("--png", help="plot the polar to this PNG file")
     polar.add_argument("--bank-limit", type=float, default=30.0, help="bank limit for planning, degrees")
