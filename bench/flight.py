@@ -2,7 +2,7 @@
 bare JSBSim stepping the same aircraft, their ratio (issue 17's target: >= 0.5), and where a harness step's time
 goes, measured in one run:
 
-    python bench/flight.py [SCENARIO] [--guidance-hz HZ]      (default runs/thesis/s1.toml, the flight's own rate)
+    python bench/flight.py [SCENARIO] [--navigation-hz HZ]      (default runs/thesis/s1.toml, the flight's own rate)
 
 A step is one JSBSim step (120 Hz); the harness flies a guidance tick of several steps at a time, and JSBSim runs
 the inner loops inside its own step, so "fdm.run" in the parts table includes them while bare JSBSim runs the
@@ -121,7 +121,7 @@ def instrumented(scenario_path: Path, scenario, plan, air, folder: Path, config:
 def arguments() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", type=Path, default=SCENARIO)
-    parser.add_argument("--guidance-hz", type=float, default=FlightConfig.guidance_hz)
+    parser.add_argument("--navigation-hz", type=float, default=FlightConfig.navigation_hz)
     return parser.parse_args()
 
 
@@ -131,7 +131,7 @@ def main() -> None:
     scenario = load_scenario(scenario_path)
     plan = planner.plan(scenario)
     air = ThermalField.of(scenario)
-    config = FlightConfig(guidance_hz=args.guidance_hz)
+    config = FlightConfig(navigation_hz=args.navigation_hz)
     with tempfile.TemporaryDirectory() as folder:
         bare = bare_rate(scenario.aircraft)
         wall, steps = fly_recorded(scenario_path, scenario, plan, air, Path(folder), config)
@@ -140,7 +140,7 @@ def main() -> None:
     harness = steps / wall
     overhead = _timer_cost()
     print(f"{scenario_path.name}, {scenario.aircraft}, {len(plan.routes.gliders)} gliders, {steps} steps at "
-          f"{1 / config.dt:.0f} Hz, guidance {config.guidance_hz:.0f} Hz, logging {config.log_hz:.0f} Hz, "
+          f"{1 / config.dt:.0f} Hz, navigation {config.navigation_hz:.0f} Hz, logging {config.log_hz:.0f} Hz, "
           f"MCAP + Rerun recording\n")
     print("| | steps/s | us per step |")
     print("|---|---|---|")

@@ -1,10 +1,12 @@
 """Flying a plan in JSBSim: each glider in its own JSBSim instance, from its start, trimmed at the planned cruise
 speed, at a fixed step, through the thermal field, following its PH route (``fly_plan``).
 
-One :class:`Pilot` per glider flies it a guidance tick at a time (``guidance_hz``): it reads the state, feeds
-the physics the field's updraft, steers (``sim.guidance``; thermalling, ``sim.thermalling``, at thermal
-waypoints, in the modes of ``sim.modes``) and lets JSBSim fly the tick's steps, in which JSBSim's own
-flight-control system runs the inner loops (``aircraft/systems/inner-loops.xml``) at every step. Cross-track
+One :class:`Pilot` per glider flies it a navigation tick at a time (``navigation_hz``): it reads the state,
+feeds the physics the field's updraft, reads the sensors, finds the path to follow (the route's nearest point;
+thermalling, ``sim.thermalling``, at thermal waypoints, in the modes of ``sim.modes``) and lets JSBSim fly the
+tick's steps, in which JSBSim's own flight-control system runs the guidance law (``sim.guidance``,
+``aircraft/systems/path-following.xml``) and the inner loops (``aircraft/systems/inner-loops.xml``) at every
+step. Cross-track
 statistics are over cruise; the rejoin's largest error is reported apart. Every flight ends with an outcome:
 ``goal``, ``landed_out``, ``diverged`` (non-finite state) or ``timeout``.
 """
@@ -27,7 +29,7 @@ from planner.prediction import height_profile
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
 from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
-from sim.guidance import circle_geometry, lateral_bank
+from sim.guidance import PathAhead, circle_geometry
 from sim.jsbsim_io import Airframe, InitialState, State
 from sim.modes import Mode, ModeMachine
 from sim.params import AircraftParams, load_params
@@ -54,8 +56,8 @@ NO_ESTIMATE = (math.nan,) * 6            # the thermal columns of a record flown
 class FlightConfig:
     dt: float = 1.0 / 120.0
     log_hz: float = 10.0
-    guidance_hz: float = 40.0        # path following and thermalling logic (divides the 120 Hz physics; 20 Hz
-    #                                  moved still-air arrivals 8 m off their prediction: README, Flight speed)
+    navigation_hz: float = 10.0      # sensors, the path to follow, modes, thermalling (ArduPlane's navigation
+    #                                  rate; divides the 120 Hz physics); the guidance law runs in JSBSim
     capture_radius_m: float = 30.0
     floor_m: float = 2.0
     ip_tolerance_m: float = 10.0
@@ -111,12 +113,12 @@ class Pilot:
         self.observations, self.short_climbs = [], []          # for the replanner, taken at each poll
         self._lift: tuple[float, complex, float] | None = None     # (peak netto, where, height) of lift in cruise
         self._cruise_netto, self._last_netto_t, self._lift_reports = 0.0, 0.0, 0
-        self.steps_per_tick = max(1, int(round(1.0 / (config.guidance_hz * config.dt))))
-        self.tick_s = guidance_dt = config.dt * self.steps_per_tick
+        self.steps_per_tick = max(1, int(round(1.0 / (config.navigation_hz * config.dt))))
+        self.tick_s = tick_s = config.dt * self.steps_per_tick
         polar = load_polar(scenario.aircraft)
         self.best_glide_ratio = polar["best_glide_ratio"]
         self.sensors = Sensors(params.sensors, GlidePolar(polar), seed,
-                               scenario.gliders.index(self.glider), guidance_dt)
+                               scenario.gliders.index(self.glider), tick_s)
         self.reading: Reading | None = None
         self.ip_position = {p.id: complex(*p.at) for p in scenario.interest_points}
         self.speed = scenario.planner.cruise_speed_mps          # circling; each leg has its planned airspeed
@@ -128,9 +130,9 @@ class Pilot:
         self.leg, self.t_leg = 0, 0.0
         self.circling: Circling | None = None
         self.records: list[FlightRecord] = []
-        self._count, self._log_every = -1, max(1, int(round(1.0 / (config.log_hz * guidance_dt))))
+        self._count, self._log_every = -1, max(1, int(round(1.0 / (config.log_hz * tick_s))))
         self._updraft = point_updraft(air)                     # = air.updraft_at, compiled (planner.air_point)
-        self.bank, self.projection = 0.0, None
+        self.projection = None
         self._start()
 
     def _start(self) -> None:
@@ -144,7 +146,7 @@ class Pilot:
         if self.wind_east or self.wind_north:                         # then moving with the air
             self.airframe.start(replace(start, gamma_deg=trim.gamma_deg), trim.alpha_deg,
                                 (self.wind_east, self.wind_north))
-        self.airframe.engage(self.params.inner, trim.elevator, self.airframe.state().pitch_rad)
+        self.airframe.engage(self.params.inner, trim.elevator, self.airframe.state().pitch_rad, self.params.guidance)
         self.result.start_height_m = height
 
     def _take_route(self, route: GliderRoute, known: Scenario, field: ThermalField) -> None:
@@ -249,7 +251,7 @@ class Pilot:
 
     # --- one step ------------------------------------------------------------------------------------
     def step(self) -> bool:
-        """Fly one guidance tick; False once the flight has ended."""
+        """Fly one navigation tick; False once the flight has ended."""
         state = self.airframe.state()
         t, height = state.t, state.height_m
         if not state.finite:
@@ -259,9 +261,9 @@ class Pilot:
         updraft = self._tick_updraft(x, y, height, ground, state.climb_mps)
         self._count += 1
         self.reading = self.sensors.read(state, here)
-        self.bank, self.projection = self._guidance(state, self.reading)
+        path, self.projection = self._guidance(state, self.reading)
         self._track_interest_points(t, here, self.projection)
-        self.airframe.command(self.bank, self.speed if self.mode is Mode.THERMAL else self.leg_airspeeds[self.leg])
+        self.airframe.follow(path, self.speed if self.mode is Mode.THERMAL else self.leg_airspeeds[self.leg])
         if self._count % self._log_every == 0:
             self._record(state, x, y, updraft, self.projection)
         self.airframe.run(self.steps_per_tick)
@@ -272,7 +274,7 @@ class Pilot:
     def _tick_updraft(self, x: float, y: float, height: float, ground: complex, climb: float) -> float:
         """Give the physics the actual air's updraft for this tick's steps: the field at the middle of the tick's
         flight (the midpoint rule: the height gained over the tick is that of the field sampled at every step
-        to second order in the tick, 0.3 m of flight at 40 Hz)."""
+        to second order in the tick, 1.2 m of flight at 10 Hz)."""
         half = 0.5 * self.tick_s
         updraft = self._updraft(x + ground.real * half, y + ground.imag * half, height + climb * half)
         if self._count < 0:                                    # the wind once (run_ic set it from the ic/ values),
@@ -281,11 +283,12 @@ class Pilot:
             self.airframe.set_updraft(updraft)
         return updraft
 
-    def _guidance(self, state: State, reading: Reading) -> tuple[float, Projection | None]:
-        """Bank to follow the route (or the thermalling circle), from what the sensors measure."""
+    def _guidance(self, state: State, reading: Reading) -> tuple[PathAhead, Projection | None]:
+        """The path to follow, the route (or the thermalling circle), as the sensors see it."""
+        velocity_error = reading.ground_velocity - state.ground_velocity
         if self.mode is Mode.THERMAL:
-            return self._thermal_guidance(reading), None
-        here, ground = reading.position, reading.ground_velocity
+            return self._thermal_guidance(reading, velocity_error), None
+        here = reading.position
         if self.replanner is not None:
             self._feel_for_lift(reading)
         previous = self.leg
@@ -299,12 +302,11 @@ class Pilot:
             self.result.rejoin_max_m = max(self.result.rejoin_max_m, off)
             if off < self.config.rejoin_tolerance_m:
                 self.modes.go(Mode.CRUISE)
-        bank = lateral_bank(self.params.guidance, ground, projection.tangent, projection.curvature,
-                            projection.cross_track, self.bank_limit)
-        return bank, projection
+        return PathAhead(projection.tangent, projection.curvature, projection.cross_track, velocity_error, 0j,
+                         self.bank_limit), projection
 
     # --- thermals ------------------------------------------------------------------------------------
-    def _thermal_guidance(self, reading: Reading) -> float:
+    def _thermal_guidance(self, reading: Reading, velocity_error: complex) -> PathAhead:
         """Circle the estimated centre (or fly the search spiral) relative to the centre's own motion."""
         circling = self.circling
         dt = self.tick_s
@@ -312,12 +314,10 @@ class Pilot:
             circling.measure(reading, self.sensors.netto_since_last(reading.bank_rad))
         centre, radius, drift = circling.target(reading, dt)
         tangent, curvature, cross = circle_geometry(reading.position, centre, radius)
-        bank = lateral_bank(self.params.guidance, reading.ground_velocity - drift, tangent, curvature, cross,
-                            circling.bank_limit_rad)
         reason = circling.update(reading, dt)
         if reason:
             self._leave_thermal(reading.t, reading.height_m, reason)
-        return bank
+        return PathAhead(tangent, curvature, cross, velocity_error, drift, circling.bank_limit_rad)
 
     def _enter_thermal(self, state: State, thermal_id: str) -> None:
         self.modes.go(Mode.THERMAL)

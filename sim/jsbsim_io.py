@@ -18,7 +18,8 @@ os.environ.setdefault("JSBSIM_DEBUG", "0")      # before the import: no banner
 import jsbsim  # noqa: E402
 
 from planner.flight_mechanics import G  # noqa: E402
-from sim.params import AircraftError, InnerGains, aircraft_dir  # noqa: E402
+from sim.guidance import PathAhead  # noqa: E402
+from sim.params import AircraftError, GuidanceGains, InnerGains, aircraft_dir  # noqa: E402
 from sim.units import FPS, FT, FT2, LBF, SLUG_FT3, m_to_ft, mps_to_fps  # noqa: E402
 
 DEFAULT_DT = 1.0 / 120.0
@@ -75,6 +76,11 @@ _STATE_PROPERTIES = ("simulation/sim-time-sec", "position/lat-geod-deg", "positi
                      "velocities/v-north-fps", "velocities/p-rad_sec", "velocities/thetadot-rad_sec")
 
 
+_PATH_PROPERTIES = ("course-rad", "tangent-east", "tangent-north", "curvature-per-m", "course-turn-per-m",
+                    "cross-track-m", "velocity-error-east-mps", "velocity-error-north-mps", "drift-east-mps",
+                    "drift-north-mps", "bank-limit-rad", "east-m", "north-m")
+
+
 def _moving_with_the_air(fdm, s: InitialState, alpha_deg: float, wind_mps: tuple[float, float]) -> None:
     """Start in a wind with the given airspeed relative to the air, not to the ground.
 
@@ -113,6 +119,7 @@ class Airframe:
         self._controls = tuple(manager.get_node(p) for p in ("fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
                                                               "fcs/elevator-cmd-norm"))
         self._commands = tuple(manager.get_node(p) for p in ("ap/bank-cmd-rad", "ap/airspeed-cmd-mps"))
+        self._path = tuple(manager.get_node(f"ap/guide/{p}") for p in _PATH_PROPERTIES)
 
     # --- stepping and reading ------------------------------------------------------------------------
     def run(self, steps: int = 1) -> None:
@@ -157,20 +164,43 @@ class Airframe:
         r.set_double_value(rudder)
         e.set_double_value(elevator)
 
-    def engage(self, gains: InnerGains, elevator_trim: float, pitch_trim_rad: float) -> None:
+    def engage(self, gains: InnerGains, elevator_trim: float, pitch_trim_rad: float,
+               guidance: GuidanceGains | None = None) -> None:
         """Hand the surfaces to the inner loops (``aircraft/systems/inner-loops.xml``, run by JSBSim at every
-        step) with the aircraft's gains, around the trimmed elevator and pitch; from here on ``command`` steers."""
+        step) with the aircraft's gains, around the trimmed elevator and pitch; from here on ``command`` steers.
+        With ``guidance`` gains, JSBSim's guidance law (``aircraft/systems/path-following.xml``) writes the bank
+        command at every step, and ``follow`` steers instead."""
+        self._write_gains(gains)
         fdm = self.fdm
-        for gain in fields(gains):
-            fdm[f"ap/gain/{gain.name}"] = getattr(gains, gain.name)
         fdm["ap/elevator-trim"], fdm["ap/pitch-trim-rad"] = elevator_trim, pitch_trim_rad
         fdm["ap/engaged"] = 1.0
+        if guidance is not None:
+            self._write_gains(guidance)
+            fdm["ap/guide/gravity-mps2"] = G
+            fdm["ap/guide/engaged"] = 1.0
+
+    def _write_gains(self, gains: InnerGains | GuidanceGains) -> None:
+        """Each gain to its property ``ap/gain/<field name>`` (the names of ``params.toml``)."""
+        for gain in fields(gains):
+            self.fdm[f"ap/gain/{gain.name}"] = getattr(gains, gain.name)
 
     def command(self, bank_rad: float, airspeed_mps: float) -> None:
         """The inner loops' commands: bank (positive right) and true airspeed. JSBSim keeps them."""
         bank, airspeed = self._commands
         bank.set_double_value(bank_rad)
         airspeed.set_double_value(airspeed_mps)
+
+    def follow(self, path: PathAhead, airspeed_mps: float) -> None:
+        """Follow ``path`` (JSBSim's guidance law, engaged by ``engage``) at this true airspeed until the next
+        call: its geometry as seen now, with what the law needs of it worked out once here (the tangent's
+        components, the course's turn per metre flown along it), and the displacement since now zeroed."""
+        values = (path.course_rad, path.tangent.real, path.tangent.imag, path.curvature,
+                  path.curvature / max(1.0 - path.curvature * path.cross_track, 0.2), path.cross_track,
+                  path.velocity_error.real, path.velocity_error.imag, path.drift.real, path.drift.imag,
+                  path.bank_limit_rad, 0.0, 0.0)
+        for node, value in zip(self._path, values):
+            node.set_double_value(value)
+        self._commands[1].set_double_value(airspeed_mps)
 
     def set_air(self, updraft_mps: float, wind_east_mps: float = 0.0, wind_north_mps: float = 0.0) -> None:
         """The air motion at the aircraft, updraft positive up (JSBSim's wind-down is negative for rising air).

@@ -68,7 +68,8 @@
     </contact>
   </ground_reactions>
   <propulsion/>
-  <system file="inner-loops"/>   <!-- aircraft/systems/inner-loops.xml: the autopilot's inner loops -->
+  <system file="path-following"/>   <!-- aircraft/systems/path-following.xml: the lateral guidance law -->
+  <system file="inner-loops"/>      <!-- aircraft/systems/inner-loops.xml: the autopilot's inner loops -->
   <flight_control name="FCS: coopsoar-uav">
     <channel name="Pitch">
       <summer name="fcs/pitch-trim-sum">

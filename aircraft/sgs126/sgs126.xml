@@ -140,7 +140,9 @@
     <propulsion>
     </propulsion>
     <!-- coopsoar: JSBSim's shipped sgs126 (jsbsim 1.3.3, aircraft/sgs126/sgs126.xml), unchanged but for
-         this system: the inner loops every coopsoar glider flies with (aircraft/systems/inner-loops.xml). -->
+         these systems: the guidance law and the inner loops every coopsoar glider flies with
+         (aircraft/systems/path-following.xml, inner-loops.xml). -->
+    <system file="path-following"/>
     <system file="inner-loops"/>
     <flight_control name="FCS: sgs126">
         <channel name="Pitch">

@@ -10,8 +10,9 @@
 
   sim.jsbsim_io.Airframe.engage() writes the gains (ap/gain/*, from aircraft/NAME/params.toml, the names of
   sim.params.InnerGains), the trim (elevator command, pitch) and sets ap/engaged; Airframe.command() writes the
-  bank and airspeed commands. While ap/engaged is 0 (trim, open-loop tests) nothing here runs, and the surface
-  commands are whatever Python wrote.
+  bank and airspeed commands. The bank command is declared in path-following.xml, which every aircraft loads
+  first and whose guidance law, when engaged, writes it at every step. While ap/engaged is 0 (trim, open-loop
+  tests) nothing here runs, and the surface commands are whatever Python wrote.
 
   Each integrator is clamped to +-its limit (anti-windup) by reading its own last output. The arithmetic is that
   of the Python loops it replaces, in the same order. Signs (JSBSim): +elevator = nose down, +aileron = roll
@@ -19,7 +20,6 @@
 -->
 <system name="coopsoar inner loops">
   <property value="0">ap/engaged</property>
-  <property value="0">ap/bank-cmd-rad</property>
   <property value="0">ap/airspeed-cmd-mps</property>
   <property value="0">ap/elevator-trim</property>
   <property value="0">ap/pitch-trim-rad</property>
