@@ -133,6 +133,7 @@ class Pilot:
         self._count, self._log_every = -1, max(1, int(round(1.0 / (config.log_hz * tick_s))))
         self._updraft = point_updraft(air)                     # = air.updraft_at, compiled (planner.air_point)
         self.projection = None
+        self._last_fix = (0.0, math.inf, math.nan)       # (t, distance to the goal, height) at the last tick
         self._start()
 
     def _start(self) -> None:
@@ -406,8 +407,10 @@ class Pilot:
             recorder.event(self.result.id, event)
 
     def _check_end(self, t: float, here: complex, height: float, projection: Projection | None) -> bool:
-        if abs(here - self.goal) <= self.config.capture_radius_m:
-            return self._end("goal", f"reached the goal at t = {t:.1f} s, {height:.1f} m above ground")
+        previous, self._last_fix = self._last_fix, (t, abs(here - self.goal), height)
+        if previous[1] > self.config.capture_radius_m >= self._last_fix[1]:
+            t, height = self._at_capture_circle(previous, self._last_fix)
+            return self._end("goal", f"reached the goal at t = {t:.1f} s, {height:.1f} m above ground", t, height)
         if height < self.config.floor_m:
             return self._end("landed_out", self._landout_detail(t, here, projection))
         return True
@@ -422,11 +425,20 @@ class Pilot:
                 f"from the goal: it flew {self.result.flown_distance_m:.0f} m on {lost:.0f} m of height (1:{ratio:.1f}) "
                 f"where the plan assumed 1:{self.scenario.planner.glide_ratio:.1f}")
 
-    def _end(self, outcome: str, detail: str) -> bool:
+    def _at_capture_circle(self, before: tuple, after: tuple) -> tuple[float, float]:
+        """(time, height) where the glider crossed the goal's capture circle, interpolated between the fixes
+        (time, distance to the goal, height) of the ticks either side: the arrival is measured on the circle,
+        not up to a tick (1.2 m of flight at 10 Hz) inside it and a tick's flight later."""
+        (t0, d0, h0), (t1, d1, h1) = before, after
+        f = (d0 - self.config.capture_radius_m) / (d0 - d1)
+        return t0 + f * (t1 - t0), h0 + f * (h1 - h0)
+
+    def _end(self, outcome: str, detail: str, now: float | None = None, height: float | None = None) -> bool:
+        """End the flight; ``now`` and ``height`` default to the airframe's."""
         r = self.result
         r.outcome, r.detail = outcome, detail
-        r.final_height_m = self.airframe.height_m()
-        now = self.airframe.time_s
+        r.final_height_m = self.airframe.height_m() if height is None else height
+        now = self.airframe.time_s if now is None else now
         self._event({"t": now, "type": outcome, "detail": detail})
         if self.circling is not None:                      # ended while circling
             self._leave_thermal(now, r.final_height_m, outcome)

@@ -62,22 +62,23 @@ def test_thermals_are_climbed_and_left(thesis_flight):
 
 
 #: the reference flights of s1-s3: (final height m, cross-track RMS m, largest airspeed error m/s) per glider, taken
-#: when JSBSim took over the guidance law and the navigation went to 10 Hz ticks (issue 17). These tolerances
-#: (a few cm, a few mm/s: floating-point noise grown over a flight, and no more) are what any change meant to leave
-#: the flight alone is held to; a change meant to alter the flight takes the numbers again and says why.
+#: when JSBSim took over the guidance law and the navigation went to 10 Hz ticks, the arrival measured on the
+#: capture circle (issue 17). These tolerances (a few cm, a few mm/s: floating-point noise grown over a flight, and
+#: no more) are what any change meant to leave the flight alone is held to; a change meant to alter the flight
+#: takes the numbers again and says why.
 REFERENCE_FLIGHT = {
-    "s1": {"g1": (138.06172677020015, 0.4256416546738117, 0.22630039219779086),
-           "g2": (134.23314830323102, 0.4577467521748008, 0.38154077292796806)},
-    "s2": {"g1": (140.20906608554822, 0.5080422206761791, 0.4450820306995169),
-           "g2": (134.23314830323102, 0.4577467521748008, 0.38154077292796806)},
-    "s3": {"g1": (160.52429129087108, 0.30916933289476883, 0.2183980725334802),
-           "g2": (123.5255141025971, 0.39188142378235513, 0.22273674701692237)},
+    "s1": {"g1": (138.12239049808966, 0.4256416546738117, 0.22630039219779086),
+           "g2": (134.31717256276835, 0.4577467521748008, 0.38154077292796806)},
+    "s2": {"g1": (140.29285908074712, 0.5080422206761791, 0.4450820306995169),
+           "g2": (134.31717256276835, 0.4577467521748008, 0.38154077292796806)},
+    "s3": {"g1": (160.5827498134075, 0.30916933289476883, 0.2183980725334802),
+           "g2": (123.58307548968743, 0.39188142378235513, 0.22273674701692237)},
 }
 HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS = 0.05, 0.01, 0.005
 
 #: the same flights before issue 17 (b364ba1: the inner loops and the guidance law in Python, the loops before every
 #: 120 Hz step, guidance at 60 Hz, the field set at every step), and how far issue 17 may take them: measured, at
-#: goal within 0.46 m, cross-track RMS within 0.03 m, the largest airspeed error within 0.047 m/s (s1's g2: 0.38
+#: goal within 0.38 m, cross-track RMS within 0.03 m, the largest airspeed error within 0.047 m/s (s1's g2: 0.38
 #: where it was 0.43).
 BEFORE_ISSUE_17 = {
     "s1": {"g1": (137.92941632137237, 0.4228157912208088, 0.21766353552539464),

@@ -44,11 +44,13 @@ def case_shared_lift() -> dict:
 
 def case_no_way_home(goal_m: float) -> dict:
     """g1's only thermal t1 is not there; the plan took t1 for the height to visit ip1 on the way. Without it no
-    route reaches the goal above the 40 m reserve."""
+    route reaches the goal above the 40 m reserve, and the plan's own route, by ip1, lands out (ip1 800 m off the
+    line home: at 700 m, with the 4 km goal, the plan's route arrived 2 m below or 7 m above the ground, as the
+    search's end fell)."""
     return {"scenario": {"name": f"no-way-home-{goal_m:.0f}"}, "planner": {"reserve_m": 40.0, "ceiling_m": 450.0},
             "glider": [{"id": "g1", "start": [0.0, 0.0], "heading_deg": 90.0, "goal": [goal_m, 0.0],
                         "altitude_m": 300.0}],
-            "interest_point": [{"id": "ip1", "at": [0.6 * goal_m, 700.0]}],
+            "interest_point": [{"id": "ip1", "at": [0.6 * goal_m, 800.0]}],
             "thermal": [{"id": "t1", "at": [1500.0, 0.0], "gain_m": 250.0, "w_star_mps": 2.5, "zi_m": 1000.0,
                          "actual": {"exists": False}}]}
 
@@ -123,7 +125,9 @@ def test_lift_met_by_one_glider_brings_another_home_only_when_shared(tmp_path):
     assert glider(alone, "g2")["outcome"] == "landed_out"
     shared, _ = fly(tmp_path, case_shared_lift(), "shared")
     g2 = glider(shared, "g2")
-    assert g2["thermals"][0]["left_because"] == "not_found"
+    # at g1's report g2 either keeps t2 (not there: not found) or goes for g1's lift at once, as the heights fall
+    # (both seen: 8cd1053 kept t2, the 10 Hz navigation went at once); it never climbs in t2
+    assert not any(t["id"] == "t2" and t["found"] for t in g2["thermals"])
     assert any(t["id"].startswith("lift-g1") and t["found"] for t in g2["thermals"])
     assert g2["outcome"] == "goal"
     assert any("report from g1" in r["trigger"] for r in shared["replans"])

@@ -13,9 +13,11 @@ import contextlib
 import math
 import struct
 from importlib.metadata import version
+from itertools import chain
 from pathlib import Path
 
 import orjson
+from mcap.opcode import Opcode
 from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 
@@ -40,6 +42,18 @@ def _widen_span(record, first: bool, time_ns: int) -> None:
         record.message_start_time = time_ns
     if time_ns > record.message_end_time:
         record.message_end_time = time_ns
+
+
+class _PackedMessageIndex(MessageIndex):
+    """A chunk's message index for one channel, written as ``MessageIndex.write`` writes it but with its entries
+    packed in one call (mcap writes two 8-byte fields per entry, one call each: a seventh of the recorder's time)."""
+
+    def write(self, stream) -> None:
+        stream.start_record(Opcode.MESSAGE_INDEX)
+        stream.write2(self.channel_id)
+        stream.write4(len(self.records) * 16)
+        stream.write(struct.pack(f"<{2 * len(self.records)}Q", *chain.from_iterable(self.records)))
+        stream.finish_record()
 
 
 class MessageAppender:
@@ -70,7 +84,7 @@ class MessageAppender:
             buffer = chunk.record_writer._buffer
             index = indices.get(channel_id)
             if not index:
-                index = indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+                index = indices[channel_id] = _PackedMessageIndex(channel_id=channel_id, records=[])
             index.records.append((time_ns, buffer.tell()))
             chunk.num_messages += 1
             buffer.write(header.pack(5, 22 + len(data), channel_id, 0, time_ns, time_ns))
