@@ -4,9 +4,9 @@ goes, measured in one run:
 
     python bench/flight.py [SCENARIO] [--navigation-hz HZ]      (default runs/thesis/s1.toml, the flight's own rate)
 
-A step is one JSBSim step (120 Hz); the harness flies a guidance tick of several steps at a time, and JSBSim runs
-the inner loops inside its own step, so "fdm.run" in the parts table includes them while bare JSBSim runs the
-same aircraft with them disengaged.
+A step is one JSBSim step (120 Hz); the harness flies a navigation tick of several steps at a time (12 at 10 Hz),
+and JSBSim runs the guidance law and the inner loops inside its own step, so "fdm.run" in the parts table includes
+them while bare JSBSim runs the same aircraft with them disengaged.
 
 The per-part table comes from a second, instrumented flight of the same mission: each part's methods are wrapped
 in a timer for that flight only, and "rest" is that flight's wall time less the parts and less the wrappers' own
@@ -42,7 +42,7 @@ BARE_STEPS = 60_000
 
 #: the parts of a step: (label, [(class, method), ...]); "rest" is what the step spends outside them
 PARTS = [
-    ("fdm.run (JSBSim, with the inner loops)", [(Airframe, "run")]),
+    ("fdm.run (JSBSim, with the guidance law and inner loops)", [(Airframe, "run")]),
     ("state read", [(Airframe, "state")]),
     ("thermal field", [(sim.flight, "point_updraft")]),          # the compiled function it returns is timed
     ("route projection", [(RouteTracker, "project")]),
@@ -154,7 +154,7 @@ def main() -> None:
         print(f"| {label} | {calls[label] / steps:.3f} | {per_call:.2f} | {1e6 * seconds[label] / steps:.2f} |")
     step = timed_wall - sum(calls.values()) * overhead
     rest = step - sum(seconds.values())
-    print(f"| rest (geodesy, guidance law, modes, bookkeeping) | | | {1e6 * rest / steps:.2f} |")
+    print(f"| rest (geodesy, path geometry and its writes, modes, bookkeeping) | | | {1e6 * rest / steps:.2f} |")
     print(f"| whole step of the instrumented flight, wrappers' cost taken off | | | {1e6 * step / steps:.2f} |")
 
 

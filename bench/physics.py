@@ -1,11 +1,12 @@
-"""Physics benchmark: JSBSim steps per second for our model bare, with the inner loops (run by JSBSim inside its
-step), and with the updraft field evaluated and set every step; updraft evaluations per second, vectorised and
-one point at a time.
+"""Physics benchmark: JSBSim steps per second for our model bare, with the inner loops and with the guidance law too
+(both run by JSBSim inside its step), and with the updraft field evaluated and set every step; updraft evaluations
+per second, vectorised and one point at a time.
 
     python bench/physics.py
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -16,6 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from planner.air import ThermalField  # noqa: E402
 from planner.scenario import Thermal  # noqa: E402
+from sim.guidance import PathAhead  # noqa: E402
 from sim.jsbsim_io import Airframe, InitialState  # noqa: E402
 from sim.params import load_params  # noqa: E402
 from sim.trim import trim_glider  # noqa: E402
@@ -29,14 +31,19 @@ def field() -> ThermalField:
     return ThermalField(specs, wind_mps=(2.0, 1.0), area_m2=5000.0 ** 2)
 
 
-def steps_per_second(with_loops: bool, with_field: bool) -> float:
-    """JSBSim steps per second; ``with_loops``: the inner loops engaged (JSBSim runs them inside its step);
-    ``with_field``: the state read and the updraft set every step."""
+def steps_per_second(with_loops: bool, with_field: bool, with_guidance: bool = False) -> float:
+    """JSBSim steps per second; ``with_loops``: the inner loops engaged (JSBSim runs them inside its step), and with
+    ``with_guidance`` the guidance law too, following a straight path; ``with_field``: the state read and the
+    updraft set every step."""
     airframe = Airframe(AIRCRAFT)
     trim = trim_glider(airframe, InitialState(1000.0, 12.0, 90.0))
+    params = load_params(AIRCRAFT)
     if with_loops:
-        airframe.engage(load_params(AIRCRAFT).inner, trim.elevator, airframe.state().pitch_rad)
+        airframe.engage(params.inner, trim.elevator, airframe.state().pitch_rad,
+                        params.guidance if with_guidance else None)
         airframe.command(0.0, 12.0)
+    if with_guidance:
+        airframe.follow(PathAhead(1.0 + 0j, 0.0, 2.0, 0j, 0j, math.radians(30.0)), 12.0)
     air = field()
     dt = airframe.dt
     started = time.perf_counter()
@@ -68,6 +75,7 @@ def evaluations_per_second(n: int | None) -> float:
 def main() -> None:
     rows = [("bare run()", steps_per_second(False, False)),
             ("inner loops", steps_per_second(True, False)),
+            ("inner loops + guidance law", steps_per_second(True, False, with_guidance=True)),
             ("field each step", steps_per_second(False, True)),
             ("inner loops + field", steps_per_second(True, True))]
     bare = rows[0][1]

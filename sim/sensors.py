@@ -34,7 +34,7 @@ NORMALS_BLOCK = 4096        # standard normals drawn at a time (one numpy call i
 
 
 class Reading(NamedTuple):
-    """One set of measurements, at the guidance rate."""
+    """One set of measurements, at the navigation rate (10 Hz)."""
 
     t: float
     position: complex           # GPS, local x + iy, m

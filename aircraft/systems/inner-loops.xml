@@ -6,7 +6,8 @@
   error (one loop) excited the phugoid until it diverged after an updraft step; the cascade damps it.
 
   Why here and not in Python: the loops run at the physics rate (120 Hz) and cost more in Python than JSBSim's
-  own step; here they cost a fraction of it, and Python writes only the commands, at the guidance rate.
+  own step; here they cost a fraction of it, and only their commands come from outside (the bank from the guidance
+  law, path-following.xml, at every step; the airspeed from Python's navigation, at 10 Hz).
 
   sim.jsbsim_io.Airframe.engage() writes the gains (ap/gain/*, from aircraft/NAME/params.toml, the names of
   sim.params.InnerGains), the trim (elevator command, pitch) and sets ap/engaged; Airframe.command() writes the
