@@ -6,9 +6,9 @@ feeds the physics the field's updraft, reads the sensors, finds the path to foll
 thermalling, ``sim.thermalling``, at thermal waypoints, in the modes of ``sim.modes``) and lets JSBSim fly the
 tick's steps, in which JSBSim's own flight-control system runs the guidance law (``sim.guidance``,
 ``aircraft/systems/path-following.xml``) and the inner loops (``aircraft/systems/inner-loops.xml``) at every
-step. Cross-track
-statistics are over cruise; the rejoin's largest error is reported apart. Every flight ends with an outcome:
-``goal``, ``landed_out``, ``diverged`` (non-finite state) or ``timeout``.
+step. Cross-track statistics are over cruise; the rejoin's largest error is reported apart. Every flight ends with
+an outcome: ``goal`` (its arrival height where it crossed the capture circle), ``landed_out``, ``diverged``
+(non-finite state) or ``timeout``.
 """
 from __future__ import annotations
 
