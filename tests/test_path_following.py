@@ -63,14 +63,19 @@ def test_the_geometry_carried_on_over_a_tick_is_the_paths_own(aircraft, speed, r
     flown for a whole 10 Hz tick: the cross-track error JSBSim's law works with at each step is the true distance
     from the aircraft (its own position, from JSBSim's latitude and longitude) to the path, within 2 cm."""
     airframe, frame = engaged(aircraft, speed), LocalFrame(*DEFAULT_ORIGIN)
-    start = complex(*frame.to_local(*airframe.state()[1:3]))
+
+    def position() -> complex:
+        state = airframe.state()
+        return complex(*frame.to_local(state.lat_deg, state.lon_deg))
+
+    start = position()
     tangent, cross = 1.0 + 0j, -6.0                                   # the path runs east, 6 m north of us
     point = start - 1j * cross
     curvature = 0.0 if math.isinf(radius) else 1.0 / radius
     airframe.follow(PathAhead(tangent, curvature, cross, 0j, 0j, math.radians(30.0)), speed)
     for _ in range(12):
         airframe.run()
-        here = complex(*frame.to_local(*airframe.state()[1:3]))
+        here = position()
         if curvature == 0.0:
             true_cross = ((here - point) * tangent.conjugate()).imag
         else:
