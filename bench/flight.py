@@ -12,7 +12,8 @@ The per-part table comes from a second, instrumented flight of the same mission:
 in a timer for that flight only, and "rest" is that flight's wall time less the parts and less the wrappers' own
 cost outside their timers (calibrated here), so the table adds up within one flight and a change of load on the
 shared machine between the two flights does not end up in "rest". Bare JSBSim is measured before and after the
-harness and the faster kept, so that a burst of load from elsewhere on the machine does not flatter the ratio.
+harness, and the harness flown twice, and the faster of each kept: a burst of load from elsewhere on the machine
+(its speed changes by tens of percent from one minute to the next) then flatters neither side of the ratio.
 """
 from __future__ import annotations
 
@@ -136,6 +137,7 @@ def main() -> None:
         bare = bare_rate(scenario.aircraft)
         wall, steps = fly_recorded(scenario_path, scenario, plan, air, Path(folder), config)
         bare = max(bare, bare_rate(scenario.aircraft))
+        wall = min(wall, fly_recorded(scenario_path, scenario, plan, air, Path(folder), config)[0])
         seconds, calls, timed_wall = instrumented(scenario_path, scenario, plan, air, Path(folder), config)
     harness = steps / wall
     overhead = _timer_cost()
