@@ -133,7 +133,7 @@ class Pilot:
         self._count, self._log_every = -1, max(1, int(round(1.0 / (config.log_hz * tick_s))))
         self._updraft = point_updraft(air)                     # = air.updraft_at, compiled (planner.air_point)
         self.projection = None
-        self._last_fix = (0.0, math.inf, math.nan)       # (t, distance to the goal, height) at the last tick
+        self._last_fix: tuple | None = None              # (t, distance to the goal, height) at the last tick
         self._start()
 
     def _start(self) -> None:
@@ -408,7 +408,7 @@ class Pilot:
 
     def _check_end(self, t: float, here: complex, height: float, projection: Projection | None) -> bool:
         previous, self._last_fix = self._last_fix, (t, abs(here - self.goal), height)
-        if previous[1] > self.config.capture_radius_m >= self._last_fix[1]:
+        if self._last_fix[1] <= self.config.capture_radius_m:
             t, height = self._at_capture_circle(previous, self._last_fix)
             return self._end("goal", f"reached the goal at t = {t:.1f} s, {height:.1f} m above ground", t, height)
         if height < self.config.floor_m:
@@ -425,10 +425,13 @@ class Pilot:
                 f"from the goal: it flew {self.result.flown_distance_m:.0f} m on {lost:.0f} m of height (1:{ratio:.1f}) "
                 f"where the plan assumed 1:{self.scenario.planner.glide_ratio:.1f}")
 
-    def _at_capture_circle(self, before: tuple, after: tuple) -> tuple[float, float]:
+    def _at_capture_circle(self, before: tuple | None, after: tuple) -> tuple[float, float]:
         """(time, height) where the glider crossed the goal's capture circle, interpolated between the fixes
         (time, distance to the goal, height) of the ticks either side: the arrival is measured on the circle,
-        not up to a tick (1.2 m of flight at 10 Hz) inside it and a tick's flight later."""
+        not up to a tick (1.2 m of flight at 10 Hz) inside it and a tick's flight later. A glider that starts
+        inside the circle (no fix ``before``) arrives where it starts."""
+        if before is None:
+            return after[0], after[2]
         (t0, d0, h0), (t1, d1, h1) = before, after
         f = (d0 - self.config.capture_radius_m) / (d0 - d1)
         return t0 + f * (t1 - t0), h0 + f * (h1 - h0)

@@ -145,14 +145,15 @@ def _value(path, where: str, entry) -> float:
 
 def aircraft_dir(name: str) -> Path:
     """The folder holding ``name/name.xml``: our ``aircraft`` package. A JSBSim model flies under our autopilot
-    only with our inner loops in it (``<system file="inner-loops"/>``, ``aircraft/systems/inner-loops.xml``), so
-    a model shipped with JSBSim is copied there with that line added (as ``aircraft/sgs126`` is). Raises
-    AircraftError."""
+    only with our guidance law and inner loops in it (``<system file="path-following"/>`` and
+    ``<system file="inner-loops"/>``, ``aircraft/systems/``), so a model shipped with JSBSim is copied there with
+    those two lines added (as ``aircraft/sgs126`` is). Raises AircraftError."""
     ours = aircraft_folder(name)
     if (ours / f"{name}.xml").exists():
         return ours.parent
     raise AircraftError(f"aircraft {name!r} has no JSBSim model {ours / (name + '.xml')} (a model shipped with "
-                        f"JSBSim flies here once copied there with <system file=\"inner-loops\"/> added)")
+                        f"JSBSim flies here once copied there with <system file=\"path-following\"/> and "
+                        f"<system file=\"inner-loops\"/> added)")
 
 
 def check_flyable(aircraft: str) -> AircraftParams:
