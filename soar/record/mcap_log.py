@@ -46,7 +46,8 @@ def _widen_span(record, first: bool, time_ns: int) -> None:
 
 class _PackedMessageIndex(MessageIndex):
     """A chunk's message index for one channel, written as ``MessageIndex.write`` writes it but with its entries
-    packed in one call (mcap writes two 8-byte fields per entry, one call each: a fifth of the recorder's time under cProfile)."""
+    packed in one call (mcap writes two 8-byte fields per entry, one call each: a fifth of the recorder's time
+    under cProfile)."""
 
     def write(self, stream) -> None:
         stream.start_record(Opcode.MESSAGE_INDEX)
