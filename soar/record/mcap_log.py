@@ -75,23 +75,28 @@ class MessageAppender:
     def add_all(self, channel_ids: tuple, time_ns: int, datas: tuple) -> None:
         """Messages at ``time_ns`` (log and publish time alike, sequence 0), one per channel id, in turn, with the
         lookups and the file's time span done once: the flight loop logs five messages per record."""
-        stats, chunk, header, chunk_size = self.statistics, self.chunk, self.HEADER, self.chunk_size
+        stats, chunk, pack, chunk_size = self.statistics, self.chunk, self.HEADER.pack, self.chunk_size
         _widen_span(stats, stats.message_count == 0, time_ns)
         stats.message_count += len(datas)
         counts, indices = stats.channel_message_counts, chunk.message_indices
+        buffer = None
         for channel_id, data in zip(channel_ids, datas):
+            if buffer is None:                         # a chunk begun, or after one was finalised: a new buffer
+                _widen_span(chunk, chunk.num_messages == 0, time_ns)
+                buffer = chunk.record_writer._buffer
+                offset = buffer.tell()
             counts[channel_id] += 1
-            _widen_span(chunk, chunk.num_messages == 0, time_ns)
-            buffer = chunk.record_writer._buffer
             index = indices.get(channel_id)
             if not index:
                 index = indices[channel_id] = _PackedMessageIndex(channel_id=channel_id, records=[])
-            index.records.append((time_ns, buffer.tell()))
+            index.records.append((time_ns, offset))
             chunk.num_messages += 1
-            buffer.write(header.pack(5, 22 + len(data), channel_id, 0, time_ns, time_ns))
+            buffer.write(pack(5, 22 + len(data), channel_id, 0, time_ns, time_ns))
             buffer.write(data)
-            if buffer.tell() > chunk_size:
+            offset += 31 + len(data)                   # the header's 31 bytes and the message
+            if offset > chunk_size:
                 self.finalize()
+                buffer = None
 
 
 def ns(t: float) -> int:

@@ -3,11 +3,13 @@ planned routes, flown tracks, glider poses), time series of height (planned and 
 bank and climb rate, height against planned arc length, and the event log.
 
 Rows are buffered and sent with ``send_columns`` (per-call ``log`` would cost more than the flight), only the
-rows not sent yet: every SAVE_FLUSH_S (30) simulated seconds when saving, each batch pushed to the file at once,
-so that a SIGKILL loses at most that interval of rows (measured on s1, per record: 29 us every 10 s, 17 us every
-30 s, 4 us with no flush before the end; the flight loop's own tick is about 100 us), every LIVE_FLUSH_S
-simulated seconds when streaming to a viewer. One RecordingStream per
-mission, its id derived from scenario, seed and glider set, no wall-clock timeline: the same run gives the same recording.
+rows not sent yet: every SAVE_FLUSH_S (60) simulated seconds when saving, each batch pushed to the file at once,
+so that a SIGKILL loses at most that interval of rows, a second or two of the harness's wall time. Each flush costs
+about 4 ms whatever its size (a ``send_columns`` call costs ~0.3 ms in Rerun's bindings, and a flush makes 8-13 of
+them), so its interval sets the recorder's cost: measured on s1's records, best of 5, 18 us per record every 30 s,
+14 us every 60 s, 10 us every 120 s (the flight loop's own tick is about 100 us). Every LIVE_FLUSH_S simulated
+seconds when streaming to a viewer. One RecordingStream per mission, its id derived from scenario, seed and glider
+set, no wall-clock timeline: the same run gives the same recording.
 """
 from __future__ import annotations
 
@@ -33,7 +35,7 @@ from soar.record import signals_deferred
 from soar.record.common import PlannedHeight, event_text, planned_route_3d, route_samples, thermal_cylinder
 
 LIVE_FLUSH_S = 5.0
-SAVE_FLUSH_S = float(os.environ.get("COOPSOAR_RRD_FLUSH_S", "30.0"))   # simulated seconds a SIGKILL may lose
+SAVE_FLUSH_S = float(os.environ.get("COOPSOAR_RRD_FLUSH_S", "60.0"))   # simulated seconds a SIGKILL may lose
 VIEWER_PORT = 9876
 SERIES = ("height", "planned_height", "energy_error", "airspeed", "bank", "climb")
 COLUMN = {name: k for k, name in enumerate(RECORD_FIELDS)}

@@ -1,0 +1,101 @@
+"""Instructions per JSBSim step, harness against bare JSBSim, counted by valgrind's callgrind: the noise-free
+companion of ``bench/flight.py``. On our shared 2-core machines a timing swings by tens of percent from one minute
+to the next, more than most single changes to the harness gain or lose; an instruction count is the same for the
+same code and inputs whatever else the machine does, so a change's effect can be read off in one run.
+
+    python bench/instructions.py [SCENARIO]       (default runs/checks/one_thermal.toml: one glider, ~310 s)
+
+What it counts: each measurement runs in its own process under callgrind twice, once doing the work and once
+doing everything but, and the difference is the work's. The harness flies the scenario's plan with both
+recorders (set-up excluded, closing included, as ``bench/flight.py`` times it); bare JSBSim steps the same
+aircraft, trimmed, in still air. Python's hashes are fixed (PYTHONHASHSEED), and the set-up's own variation
+leaves the counts within about 1 % from run to run. What it does not count: cycles. An instruction of the
+interpreter's costs more of them than one of JSBSim's (more branches and memory reads per instruction, and the
+Python between navigation ticks evicts JSBSim's working set), so the timed ratio comes out lower than the ratio of
+instructions; it is a measure of the work, for comparing commits, not of the speed. It needs ``valgrind`` on the
+PATH, and takes several minutes: callgrind runs code about 50 times slower.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = ROOT / "runs" / "checks" / "one_thermal.toml"
+BARE_STEPS = 60_000
+
+#: run in a child process: argv = scenario, what ("harness" or "bare"), work (1: do it, 0: only the set-up)
+CHILD = """
+import sys, tempfile
+from pathlib import Path
+sys.path.insert(0, {root!r})
+import planner
+from planner.air import ThermalField
+from planner.scenario import load_scenario
+from sim.flight import fly_plan
+from sim.jsbsim_io import Airframe, InitialState
+from sim.trim import trim_glider
+from soar.record.mcap_log import McapRecorder
+from soar.record.rerun_log import RerunRecorder
+
+path, what, work = Path(sys.argv[1]), sys.argv[2], sys.argv[3] == "1"
+scenario = load_scenario(path)
+if what == "bare":
+    airframe = Airframe(scenario.aircraft)
+    trim_glider(airframe, InitialState(2000.0, 12.0, 90.0))
+    for _ in range({bare_steps} if work else 0):
+        airframe.fdm.run()
+    print("steps", {bare_steps})
+else:
+    plan, air = planner.plan(scenario), ThermalField.of(scenario)
+    with tempfile.TemporaryDirectory() as folder:
+        recorders = (McapRecorder(Path(folder) / "b.mcap", scenario, plan, 0, path, air),
+                     RerunRecorder(Path(folder) / "b.rrd", scenario, plan, 0, air))
+        if work:
+            flights = fly_plan(scenario, plan, air, recorders=recorders)
+            print("steps", sum(f.steps for f in flights))
+        else:
+            for recorder in recorders:
+                recorder.close()
+"""
+
+
+def instructions(scenario: Path, what: str, work: bool) -> tuple[int, int]:
+    """(instructions, steps) of one child run under callgrind."""
+    child = CHILD.format(root=str(ROOT), bare_steps=BARE_STEPS)
+    run = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c", child,
+                          str(scenario), what, "1" if work else "0"], capture_output=True, text=True, check=True,
+                         env=os.environ | {"PYTHONHASHSEED": "0"})     # the same hashes: the same count
+    refs = re.search(r"I\s+refs:\s+([\d,]+)", run.stderr)
+    steps = re.search(r"steps (\d+)", run.stdout)
+    return int(refs.group(1).replace(",", "")), int(steps.group(1)) if steps else 0
+
+
+def per_step(scenario: Path, what: str) -> float:
+    total, steps = instructions(scenario, what, True)
+    baseline, _ = instructions(scenario, what, False)
+    return (total - baseline) / steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", nargs="?", type=Path, default=SCENARIO)
+    args = parser.parse_args()
+    if shutil.which("valgrind") is None:
+        sys.exit("bench/instructions.py needs valgrind (Debian: apt-get install valgrind)")
+    bare, harness = per_step(args.scenario, "bare"), per_step(args.scenario, "harness")
+    print(f"{args.scenario.name}: instructions per 120 Hz step (callgrind), both recorders\n")
+    print("| | instructions per step |")
+    print("|---|---|")
+    print(f"| bare JSBSim (fdm.run only) | {bare:,.0f} |")
+    print(f"| harness (autopilot, field, both recorders) | {harness:,.0f} |")
+    print(f"\nratio bare / harness: {bare / harness:.3f} (of instructions, not of time: see the docstring)")
+
+
+if __name__ == "__main__":
+    main()
