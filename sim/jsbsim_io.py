@@ -194,23 +194,12 @@ class Airframe:
         """Follow ``path`` (JSBSim's guidance law, engaged by ``engage``) at this true airspeed until the next
         call: its geometry as seen now, with what the law needs of it worked out once here (the tangent's
         components, the course's turn per metre flown along it), and the displacement since now zeroed."""
-        course, east, north, curvature, turn, cross, error_east, error_north, drift_east, drift_north, limit, \
-            moved_east, moved_north = self._path_writers
-        tangent, kappa, e, velocity_error, drift = path.tangent, path.curvature, path.cross_track, \
-            path.velocity_error, path.drift
-        course(path.course_rad)
-        east(tangent.real)
-        north(tangent.imag)
-        curvature(kappa)
-        turn(kappa / max(1.0 - kappa * e, 0.2))
-        cross(e)
-        error_east(velocity_error.real)
-        error_north(velocity_error.imag)
-        drift_east(drift.real)
-        drift_north(drift.imag)
-        limit(path.bank_limit_rad)
-        moved_east(0.0)
-        moved_north(0.0)
+        values = (path.course_rad, path.tangent.real, path.tangent.imag, path.curvature,
+                  path.curvature / max(1.0 - path.curvature * path.cross_track, 0.2), path.cross_track,
+                  path.velocity_error.real, path.velocity_error.imag, path.drift.real, path.drift.imag,
+                  path.bank_limit_rad, 0.0, 0.0)
+        for write, value in zip(self._path_writers, values):        # bound writers: no lookup per value
+            write(value)
         self._commands[1].set_double_value(airspeed_mps)
 
     def set_air(self, updraft_mps: float, wind_east_mps: float = 0.0, wind_north_mps: float = 0.0) -> None:
