@@ -15,7 +15,8 @@
   first and whose guidance law, when engaged, writes it at every step. While ap/engaged is 0 (trim, open-loop
   tests) nothing here runs, and the surface commands are whatever Python wrote.
 
-  Each integrator is clamped to +-its limit (anti-windup) by reading its own last output. The arithmetic is that
+  Each integrator reads its own last output and is clipped to +-its limit (anti-windup: <clipto>, which the
+  component's own output, read back next step, already passed through). The arithmetic is that
   of the Python loops it replaces, in the same order. Signs (JSBSim): +elevator = nose down, +aileron = roll
   right, -rudder opposes +sideslip.
 -->
@@ -42,17 +43,12 @@
     </fcs_function>
     <fcs_function name="ap/bank-integral">
       <function>
-        <max>
-          <product><value>-1</value><property>ap/gain/bank_integral_limit</property></product>
-          <min>
-            <property>ap/gain/bank_integral_limit</property>
-            <sum>
-              <property>ap/bank-integral</property>
-              <product><property>ap/gain/bank_ki_per_rad_s</property><property>ap/bank-error-rad</property><property>simulation/dt</property></product>
-            </sum>
-          </min>
-        </max>
+        <sum>
+          <property>ap/bank-integral</property>
+          <product><property>ap/gain/bank_ki_per_rad_s</property><property>ap/bank-error-rad</property><property>simulation/dt</property></product>
+        </sum>
       </function>
+      <clipto><min>-ap/gain/bank_integral_limit</min><max>ap/gain/bank_integral_limit</max></clipto>
     </fcs_function>
     <fcs_function name="ap/aileron">
       <function>
@@ -72,17 +68,12 @@
   <channel name="sideslip damper" execute="ap/engaged">
     <fcs_function name="ap/slip-integral">
       <function>
-        <max>
-          <value>-1</value>
-          <min>
-            <value>1</value>
-            <sum>
-              <property>ap/slip-integral</property>
-              <product><property>ap/gain/slip_ki_per_rad_s</property><property>aero/beta-rad</property><property>simulation/dt</property></product>
-            </sum>
-          </min>
-        </max>
+        <sum>
+          <property>ap/slip-integral</property>
+          <product><property>ap/gain/slip_ki_per_rad_s</property><property>aero/beta-rad</property><property>simulation/dt</property></product>
+        </sum>
       </function>
+      <clipto><min>-1</min><max>1</max></clipto>
     </fcs_function>
     <fcs_function name="ap/rudder">
       <function>
@@ -113,17 +104,12 @@
     </fcs_function>
     <fcs_function name="ap/speed-integral">
       <function>
-        <max>
-          <value>-0.3</value>
-          <min>
-            <value>0.3</value>
-            <sum>
-              <property>ap/speed-integral</property>
-              <product><property>ap/gain/speed_ki_rad_per_m</property><property>ap/airspeed-error-mps</property><property>simulation/dt</property></product>
-            </sum>
-          </min>
-        </max>
+        <sum>
+          <property>ap/speed-integral</property>
+          <product><property>ap/gain/speed_ki_rad_per_m</property><property>ap/airspeed-error-mps</property><property>simulation/dt</property></product>
+        </sum>
       </function>
+      <clipto><min>-0.3</min><max>0.3</max></clipto>
     </fcs_function>
     <!-- too slow -> lower the pitch command -->
     <fcs_function name="ap/pitch-cmd-rad">

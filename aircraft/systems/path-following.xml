@@ -45,20 +45,24 @@
     <!-- the measured ground velocity, relative to the path's own motion -->
     <fcs_function name="ap/guide/v-east-mps">
       <function>
-        <sum>
-          <product><property>velocities/v-east-fps</property><value>0.3048</value></product>
-          <property>ap/guide/velocity-error-east-mps</property>
-          <product><value>-1</value><property>ap/guide/drift-east-mps</property></product>
-        </sum>
+        <difference>
+          <sum>
+            <product><property>velocities/v-east-fps</property><value>0.3048</value></product>
+            <property>ap/guide/velocity-error-east-mps</property>
+          </sum>
+          <property>ap/guide/drift-east-mps</property>
+        </difference>
       </function>
     </fcs_function>
     <fcs_function name="ap/guide/v-north-mps">
       <function>
-        <sum>
-          <product><property>velocities/v-north-fps</property><value>0.3048</value></product>
-          <property>ap/guide/velocity-error-north-mps</property>
-          <product><value>-1</value><property>ap/guide/drift-north-mps</property></product>
-        </sum>
+        <difference>
+          <sum>
+            <product><property>velocities/v-north-fps</property><value>0.3048</value></product>
+            <property>ap/guide/velocity-error-north-mps</property>
+          </sum>
+          <property>ap/guide/drift-north-mps</property>
+        </difference>
       </function>
     </fcs_function>
     <!-- the displacement since the tick: JSBSim has already moved the state on by this step when the flight-control
@@ -127,16 +131,14 @@
         <difference>
           <fmod>
             <sum>
-              <property>ap/guide/course-rad</property>
-              <product><property>ap/guide/course-turn-per-m</property><property>ap/guide/along-m</property></product>
-              <product>
-                <value>-1</value>
+              <difference>
+                <sum>
+                  <property>ap/guide/course-rad</property>
+                  <product><property>ap/guide/course-turn-per-m</property><property>ap/guide/along-m</property></product>
+                </sum>
                 <atan><quotient><property>ap/guide/error-m</property><property>ap/gain/approach_distance_m</property></quotient></atan>
-              </product>
-              <product>
-                <value>-1</value>
                 <atan2><property>ap/guide/v-north-mps</property><property>ap/guide/v-east-mps</property></atan2>
-              </product>
+              </difference>
               <value>9.42477796076938</value>
             </sum>
             <value>6.283185307179586</value>
@@ -148,40 +150,35 @@
     <!-- bank = -atan(a / g), a = V (V kappa / max(1 - kappa e, 0.2) + K wrap(...)), within the bank limit -->
     <fcs_function name="ap/guide/bank-rad">
       <function>
-        <max>
-          <product><value>-1</value><property>ap/guide/bank-limit-rad</property></product>
-          <min>
-            <property>ap/guide/bank-limit-rad</property>
-            <product>
-              <value>-1</value>
-              <atan>
-                <quotient>
-                  <product>
-                    <property>ap/guide/speed-mps</property>
-                    <sum>
-                      <quotient>
-                        <product>
-                          <property>ap/guide/speed-mps</property>
-                          <property>ap/guide/curvature-per-m</property>
-                        </product>
-                        <max>
-                          <value>0.2</value>
-                          <difference>
-                            <value>1</value>
-                            <product><property>ap/guide/curvature-per-m</property><property>ap/guide/error-m</property></product>
-                          </difference>
-                        </max>
-                      </quotient>
-                      <product><property>ap/gain/course_gain_per_s</property><property>ap/guide/course-error-rad</property></product>
-                    </sum>
-                  </product>
-                  <property>ap/guide/gravity-mps2</property>
-                </quotient>
-              </atan>
-            </product>
-          </min>
-        </max>
+        <product>
+          <value>-1</value>
+          <atan>
+            <quotient>
+              <product>
+                <property>ap/guide/speed-mps</property>
+                <sum>
+                  <quotient>
+                    <product>
+                      <property>ap/guide/speed-mps</property>
+                      <property>ap/guide/curvature-per-m</property>
+                    </product>
+                    <max>
+                      <value>0.2</value>
+                      <difference>
+                        <value>1</value>
+                        <product><property>ap/guide/curvature-per-m</property><property>ap/guide/error-m</property></product>
+                      </difference>
+                    </max>
+                  </quotient>
+                  <product><property>ap/gain/course_gain_per_s</property><property>ap/guide/course-error-rad</property></product>
+                </sum>
+              </product>
+              <property>ap/guide/gravity-mps2</property>
+            </quotient>
+          </atan>
+        </product>
       </function>
+      <clipto><min>-ap/guide/bank-limit-rad</min><max>ap/guide/bank-limit-rad</max></clipto>
       <output>ap/bank-cmd-rad</output>
     </fcs_function>
   </channel>
