@@ -15,10 +15,9 @@
   first and whose guidance law, when engaged, writes it at every step. While ap/engaged is 0 (trim, open-loop
   tests) nothing here runs, and the surface commands are whatever Python wrote.
 
-  Each integrator reads its own last output and is clipped to +-its limit (anti-windup: <clipto>, which the
-  component's own output, read back next step, already passed through). The arithmetic is that
-  of the Python loops it replaces, in the same order. Signs (JSBSim): +elevator = nose down, +aileron = roll
-  right, -rudder opposes +sideslip.
+  Each integrator adds to its own last output, which its <clipto> has already held within +-its limit
+  (anti-windup). The arithmetic is that of the Python loops it replaces, in the same order. Signs (JSBSim):
+  +elevator = nose down, +aileron = roll right, -rudder opposes +sideslip.
 -->
 <system name="coopsoar inner loops">
   <property value="0">ap/engaged</property>
