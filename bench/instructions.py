@@ -5,8 +5,9 @@ same code and inputs whatever else the machine does, so a change's effect can be
 
     python bench/instructions.py [SCENARIO]       (default runs/checks/one_thermal.toml: one glider, ~310 s)
 
-Rows: bare JSBSim; JSBSim with our two flight-control systems engaged; the harness without recorders, with each
-recorder and with both: so the table says what each part of a step costs in work.
+Rows: bare JSBSim; JSBSim with our two flight-control systems engaged; JSBSim given the flight's own writes and
+nothing else (``bench/flight.py``'s replay: the harness's floor); the harness without recorders, with each recorder
+and with both: so the table says what each part of a step costs in work.
 
 What it counts: each measurement runs in its own process under callgrind twice, once doing the work and once
 doing everything but, and the difference is the work's. The harness flies the scenario's plan (the recorders'
@@ -38,10 +39,11 @@ CHILD = """
 import math, sys, tempfile
 from pathlib import Path
 sys.path.insert(0, {root!r})
+sys.path.insert(0, {root!r} + "/bench")
 import planner
 from planner.air import ThermalField
 from planner.scenario import load_scenario
-from sim.flight import fly_plan
+from sim.flight import FlightConfig, fly_plan
 from sim.guidance import PathAhead
 from sim.jsbsim_io import Airframe, InitialState
 from sim.params import load_params
@@ -61,8 +63,17 @@ if what in ("bare", "engaged"):
     for _ in range({bare_steps} if work else 0):
         airframe.fdm.run()
     print("steps", {bare_steps})
+elif what == "replay":                          # the flight's own writes into JSBSim, without the harness
+    from flight import captured_writes, replay
+    from sim.flight import start_pilots
+    plan, air = planner.plan(scenario), ThermalField.actual(scenario)
+    writes, _ = captured_writes(scenario, plan, air, FlightConfig())
+    pilots = start_pilots(scenario, plan, air, FlightConfig())
+    if work:
+        replay(pilots, writes)
+        print("steps", sum(args[0] for log in writes for name, args in log if name == "run"))
 else:
-    plan, air = planner.plan(scenario), ThermalField.of(scenario)
+    plan, air = planner.plan(scenario), ThermalField.actual(scenario)
     with tempfile.TemporaryDirectory() as folder:
         recorders = []
         if what in ("mcap", "both"):
@@ -79,6 +90,7 @@ else:
 
 ROWS = {"bare": "bare JSBSim (fdm.run only)",
         "engaged": "JSBSim with the guidance law and the inner loops engaged (fdm.run only)",
+        "replay": "JSBSim as the harness drives it (the flight's own writes replayed, bench/flight.py)",
         "none": "harness without recorders",
         "mcap": "harness with the MCAP recorder",
         "rerun": "harness with the Rerun recorder",

@@ -81,9 +81,10 @@ def check_polar(doc: dict, path: str) -> None:
             for key in keys:
                 if not _finite(row.get(key)) or row[key] <= 0:
                     raise PolarError(f"{path}: {table}[{k}].{key} = {row.get(key)!r}: must be a finite number > 0")
-    speeds = [r["speed_mps"] for r in doc["straight"]]
-    if speeds != sorted(speeds):
-        raise PolarError(f"{path}: straight.speed_mps = {speeds!r:.80}: must increase")
+    for table, key in (("straight", "speed_mps"), ("turn", "bank_deg")):     # each is interpolated along it
+        values = [r[key] for r in doc[table]]
+        if values != sorted(values):
+            raise PolarError(f"{path}: {table}.{key} = {values!r:.80}: must increase")
 
 
 def polar_speed_range(aircraft: str) -> tuple[float, float]:

@@ -475,11 +475,7 @@ def fly_plan(scenario: Scenario, plan: Plan, air: ThermalField | None = None, co
     every path out (exceptions, Ctrl-C, and SIGTERM, which ``soar`` turns into SystemExit)."""
     try:
         air = air if air is not None else ThermalField.actual(scenario)
-        forecast = ThermalField.of(scenario)
-        params = load_params(scenario.aircraft)
-        frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
-        pilots = [Pilot(scenario, route, params, air, frame, config, recorders, forecast, seed)
-                  for route in plan.routes.gliders]
+        pilots = start_pilots(scenario, plan, air, config, recorders, seed)
         for pilot in pilots:
             pilot.replanner = replanner
         _lockstep(pilots, replanner)
@@ -487,6 +483,17 @@ def fly_plan(scenario: Scenario, plan: Plan, air: ThermalField | None = None, co
     finally:
         for recorder in recorders:
             recorder.close()
+
+
+def start_pilots(scenario: Scenario, plan: Plan, air: ThermalField, config: FlightConfig, recorders: tuple = (),
+                 seed: int = 0) -> list[Pilot]:
+    """One pilot per glider of the plan, its airframe started, trimmed and engaged, flying through ``air`` and
+    knowing the forecast (``fly_plan``'s start, and ``bench/flight.py``'s replay of a flight)."""
+    forecast = ThermalField.of(scenario)
+    params = load_params(scenario.aircraft)
+    frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
+    return [Pilot(scenario, route, params, air, frame, config, recorders, forecast, seed)
+            for route in plan.routes.gliders]
 
 
 def _lockstep(pilots: list[Pilot], replanner: Replanner | None = None) -> None:

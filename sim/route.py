@@ -8,6 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from planner.ph import bernstein
 from planner.ph.quintic import PHQuintic
 from planner.routes import GliderRoute
 
@@ -44,11 +45,12 @@ class RouteTracker:
     def _polynomials(curve: PHQuintic):
         """Power-basis coefficients (highest first, plain Python numbers, each list padded with leading zeros to
         six for ``_horner``) of r(t), r'(t), r''(t) and of the arc length s(t): the projection runs every control
-        step, where numpy's per-call cost would dominate."""
-        t = np.linspace(0.0, 1.0, 6)
-        r = np.polyfit(t, curve.point(t), 5)
-        s = np.polyfit(t, curve.arc_length_at(t), 5)
-        return (r.tolist(), [0.0] + np.polyder(r).tolist(), [0.0, 0.0] + np.polyder(r, 2).tolist(), s.tolist())
+        step, where numpy's per-call cost would dominate. Converted exactly from the Bezier forms
+        (``bernstein.power_coefficients``): a least-squares fit (``np.polyfit``) goes through LAPACK, whose result
+        depends on the BLAS kernel of the CPU."""
+        r = np.array(bernstein.power_coefficients(curve.control_points().tolist()))
+        s = bernstein.power_coefficients(curve.arc_length_coefficients().tolist())
+        return (r.tolist(), [0.0] + np.polyder(r).tolist(), [0.0, 0.0] + np.polyder(r, 2).tolist(), s)
 
     def project(self, p: complex, leg: int, t: float, cold: bool = False) -> Projection:
         """Nearest point to p, searching this leg from t (warm start) and moving on to the next leg when the

@@ -33,7 +33,7 @@ EXIT_INFEASIBLE = 3
 EXIT_FLIGHT_FAILED = 4
 EXIT_RUNS_FAILED = 5
 EXIT_INTERNAL = 70
-BAD_INPUT = (ScenarioError, AircraftError, PolarError, ProblemTooLarge)
+REFUSED = (ScenarioError, AircraftError, PolarError, ProblemTooLarge, InfeasibleScenario)   # one line, no traceback
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -312,13 +312,24 @@ def _install_signals() -> None:
         signal.signal(signal.SIGINT, _terminate)
 
 
-def _one_line(exc: BaseException) -> str:
+def refused(exc: Exception) -> int:
+    """Say in one line on stderr why a bad input or a mission that cannot be flown is refused (``REFUSED``), and
+    give its exit code."""
+    if isinstance(exc, InfeasibleScenario):
+        print(f"infeasible: {one_line(exc)}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    print(f"error: {one_line(exc)}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def one_line(exc: BaseException) -> str:
+    """The error's text with its whitespace collapsed: everything the CLI (and a bench) reports is one line."""
     return " ".join(str(exc).split())
 
 
 def _os_error(exc: OSError) -> str:
     where = f"{exc.filename}: " if exc.filename else ""
-    return f"error: {where}{exc.strerror or _one_line(exc)}"
+    return f"error: {where}{exc.strerror or one_line(exc)}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -327,12 +338,8 @@ def main(argv: list[str] | None = None) -> int:
     _install_signals()
     try:
         return args.run(args)
-    except BAD_INPUT as exc:
-        print(f"error: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except InfeasibleScenario as exc:
-        print(f"infeasible: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_INFEASIBLE
+    except REFUSED as exc:
+        return refused(exc)
     except BrokenPipeError:                        # stdout closed early (soar check DIR | head): not an error
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
@@ -350,7 +357,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:                       # a bug: one line, and the traceback when asked for
         if os.environ.get("COOPSOAR_DEBUG"):
             raise
-        print(f"internal error: {type(exc).__name__}: {_one_line(exc)[:300]} (COOPSOAR_DEBUG=1 shows the "
+        print(f"internal error: {type(exc).__name__}: {one_line(exc)[:300]} (COOPSOAR_DEBUG=1 shows the "
               "traceback; please report it)", file=sys.stderr)
         return EXIT_INTERNAL
 

@@ -71,10 +71,7 @@ def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, pl
     holding an earlier run, unless ``overwrite``), AircraftError on an aircraft that cannot fly, and
     InfeasibleScenario when there is nothing flyable. Everything is checked before the first file is written;
     the recorders are closed on every path out, set-up included."""
-    scenario = load_scenario(scenario_path)
-    check_flyable(scenario.aircraft)
-    plan = read_plan(plan_path, scenario) if plan_path else planner.plan(scenario)
-    require_flyable(plan)
+    scenario, plan = flyable_plan(scenario_path, plan_path)
     air = ThermalField.actual(scenario)                   # the physics' air; the planner and autopilot see the forecast
     folder = Path(folder)
     prepare_folder(folder, overwrite)
@@ -97,6 +94,17 @@ def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, pl
     _atomic(folder / "tracks.npz", lambda path: write_tracks(flights, path))
     write_flight_files(folder, scenario, plan_to_dict(plan), {f.id: f.records for f in flights})
     return MissionResult(scenario, plan, flights, summary, folder)
+
+
+def flyable_plan(scenario_path: str | Path, plan_path: str | Path | None = None) -> tuple[Scenario, Plan]:
+    """The scenario as every part of the application reads it, its aircraft checked flyable, and its plan (made, or
+    read from ``plan_path``) checked to have routes within their limits: what ``run_mission`` flies. Raises
+    ScenarioError, AircraftError or InfeasibleScenario."""
+    scenario = load_scenario(scenario_path)
+    check_flyable(scenario.aircraft)
+    plan = read_plan(plan_path, scenario) if plan_path else planner.plan(scenario)
+    require_flyable(plan)
+    return scenario, plan
 
 
 def _self_describing(scenario_path: str | Path, folder: Path) -> Path:

@@ -1,16 +1,18 @@
 """The layout holds: imports go one way (planner <- sim <- soar), planning never loads JSBSim, the typed plan
-round-trips through plan.json, planning does not depend on the BLAS thread count, and the built wheel works
-from outside the checkout."""
+round-trips through plan.json, planning does not depend on the BLAS thread count, a plan flies the same whatever
+the BLAS kernel, and the built wheel works from outside the checkout."""
 from __future__ import annotations
 
 import ast
 import json
 import os
+import platform
 import subprocess
 import sys
 import venv
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import planner
@@ -100,6 +102,29 @@ def test_plan_does_not_depend_on_the_blas_thread_count(tmp_path):
                        capture_output=True)
         outputs.append(_without_timing(out))
     assert outputs[0] == outputs[1]
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="OpenBLAS's x86-64 kernel names")
+def test_a_plan_flies_the_same_whatever_blas_kernel_the_cpu_would_pick(tmp_path):
+    """OpenBLAS picks its kernels by CPU; forcing older ones (OPENBLAS_CORETYPE) stands in for another CPU family.
+    The plan itself may differ between kernels (README, Batches), but a plan.json must fly the same, bit for bit:
+    the flight's own fits (the local frame, the route's power basis) and the EKF do their arithmetic in floats."""
+    scenario = ROOT / "runs" / "checks" / "one_thermal.toml"
+    plan = tmp_path / "plan.json"
+    write_plan(planner.plan(planner.load_scenario(scenario)), plan)
+    tracks = []
+    for kernel in (None, "Sandybridge", "Nehalem"):
+        env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"} | (
+            {"OPENBLAS_CORETYPE": kernel} if kernel else {})
+        out = tmp_path / f"run-{kernel}"
+        subprocess.run([sys.executable, "-m", "soar", "fly", str(scenario), "--plan", str(plan), "-o", str(out),
+                        "--replan", "off", "--rerun", "off"], env=env, check=True, capture_output=True)
+        with np.load(out / "tracks.npz") as npz:
+            tracks.append({name: npz[name] for name in npz.files})
+    assert len(tracks[0]) > 10
+    for other in tracks[1:]:
+        assert other.keys() == tracks[0].keys()
+        assert all(np.array_equal(other[k], tracks[0][k], equal_nan=True) for k in tracks[0])
 
 
 def test_the_wheel_installs_and_flies_the_demo_from_outside_the_checkout(tmp_path):

@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import planner
 from planner.aircraft import load_polar
-from planner.glide import GlidePolar
+from planner.flight_mechanics import G, turn_sink_coefficient
+from planner.glide import GlidePolar, interp_float
 from planner.prediction import Forecast, Track
 from planner.scenario import wind_vector
 from soar.cli import main
@@ -32,6 +37,37 @@ def test_speed_to_fly_is_faster_into_a_headwind_and_slower_downwind():
     still, into, down = polar.speed_to_fly(0.0), polar.speed_to_fly(-5.0), polar.speed_to_fly(5.0)
     assert still == pytest.approx(polar.best_glide_speed_mps, abs=0.1)
     assert into > still + 1.0 and down < still
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(["coopsoar-uav", "sgs126"]), st.data())
+def test_the_polars_sink_at_one_bank_in_floats_is_numpys_bit_for_bit(aircraft, data):
+    """The float path (the autopilot's netto) against the polar's formula in numpy's scalars, at any speed and
+    bank and at the tables' own samples (an exact hit in the interpolation). The tangent is the C library's on
+    both sides: numpy's AVX-512 builds have a tangent of their own."""
+    polar = GlidePolar(load_polar(aircraft))
+    speed = data.draw(st.one_of(st.floats(5.0, 40.0), st.sampled_from(polar.table_speeds.tolist())))
+    banks = polar.turn_banks.tolist()
+    bank = data.draw(st.one_of(st.floats(-1.3, 1.3), st.sampled_from(banks + [-b for b in banks])))
+    curvature = G * np.float64(math.tan(bank)) / speed ** 2
+    numpy_sink = (np.interp(speed, polar.table_speeds, polar.table_sinks)
+                  * (1.0 + turn_sink_coefficient(polar.polar, speed) * curvature ** 2)
+                  * np.interp(np.abs(np.float64(bank)), polar.turn_banks, polar.turn_ratios))
+    sink = polar.sink(speed, bank)
+    assert isinstance(sink, float) and sink == numpy_sink
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(-100.0, 100.0), min_size=1, max_size=8, unique=True),
+       st.lists(st.floats(-10.0, 10.0), min_size=8, max_size=8),
+       st.one_of(st.floats(-150.0, 150.0), st.sampled_from([math.nan, math.inf, -math.inf])), st.booleans())
+def test_interp_float_is_np_interp_bit_for_bit(xs, ys, x, on_a_sample):
+    xs = sorted(xs)
+    ys = ys[:len(xs)]
+    x = xs[len(xs) // 2] if on_a_sample else x
+    expected = float(np.interp(x, xs, ys))
+    got = interp_float(x, xs, ys)
+    assert got == expected or (math.isnan(got) and math.isnan(expected))
 
 
 def test_a_straight_glide_in_still_air_loses_distance_over_the_polars_glide_ratio():

@@ -12,7 +12,7 @@ import tomli_w
 
 from planner.ph.quintic import PHQuintic
 from planner.routes import GliderRoute, Leg
-from sim.geodesy import LocalFrame
+from sim.geodesy import LocalFrame, least_squares
 from sim.route import RouteTracker
 from soar.cli import main
 from soar.tracks import read_tracks
@@ -184,6 +184,17 @@ def test_fast_local_frame_matches_pymap3d():
         lat, lon, _ = frame.to_geodetic(x, y, 0.0)
         fx, fy = frame.to_local(lat, lon)
         assert math.hypot(fx - x, fy - y) < 0.05
+
+
+def test_the_frames_least_squares_is_lapacks_without_lapack():
+    rng = np.random.default_rng(3)
+    scales = np.array([1.0, 3.0, 1e-2, 5e-2, 1e-3, 1e-4, 2e-4, 3e-4, 1e-5])      # columns as unlike as the frame's
+    rows = rng.uniform(-1.0, 1.0, (441, 9)) * scales
+    truth = rng.normal(size=9) / scales
+    targets = rows @ truth + rng.normal(scale=1e-3, size=441)
+    (fitted,) = least_squares(list(rows.T), [targets])
+    reference = np.linalg.lstsq(rows, targets, rcond=None)[0]
+    assert np.allclose(fitted, reference, rtol=1e-8, atol=0.0)
 
 
 def test_route_projection_finds_the_nearest_point():

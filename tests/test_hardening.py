@@ -12,10 +12,12 @@ import subprocess
 import sys
 import textwrap
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+import tomli_w
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
@@ -105,6 +107,7 @@ def test_every_shipped_scenario_is_within_the_limits():
 def test_malformed_polar_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     import planner.aircraft
 
+    polar = tomllib.loads(planner.aircraft.polar_file("coopsoar-uav").read_text())
     bad = tmp_path / "polar.toml"
     bad.write_text('best_glide_ratio = "x"\n')
     monkeypatch.setattr(planner.aircraft, "polar_file", lambda aircraft: bad)
@@ -113,6 +116,10 @@ def test_malformed_polar_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     bad.write_text("[[straight\n")
     assert main(["plan", str(write(tmp_path, GOOD))]) == 2
     assert "not valid TOML" in one_line_error(capsys)
+    polar["turn"].reverse()                         # interpolated along its banks, which must then increase
+    bad.write_text(tomli_w.dumps(polar))
+    assert main(["plan", str(write(tmp_path, GOOD))]) == 2
+    assert "polar.toml: turn.bank_deg = [" in one_line_error(capsys)
 
 
 def test_plan_rejects_an_aircraft_that_cannot_fly(tmp_path, capsys):

@@ -111,3 +111,13 @@ def test_bernstein_product_and_split():
     left, right = bernstein.split(b, 0.3)
     assert np.allclose(bernstein.evaluate(left, t), bernstein.evaluate(b, 0.3 * t))
     assert np.allclose(bernstein.evaluate(right, t), bernstein.evaluate(b, 0.3 + 0.7 * t))
+
+
+@pytest.mark.parametrize("degree", [1, 3, 5])
+def test_power_coefficients_give_the_bernstein_polynomial(degree):
+    rng = np.random.default_rng(degree)
+    coefficients = rng.normal(size=degree + 1) * 1000 + 1j * rng.normal(size=degree + 1) * 1000
+    t = np.linspace(0.0, 1.0, 101)
+    power = bernstein.power_coefficients(coefficients.tolist())
+    assert len(power) == degree + 1
+    assert np.allclose(np.polyval(power, t), bernstein.evaluate(coefficients, t), rtol=0.0, atol=1e-9)

@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import tomli_w
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import planner
 from planner.air import ThermalField
@@ -79,7 +81,36 @@ def test_the_ekf_moves_its_centre_by_the_drift_it_is_given():
     for _ in range(50):
         ekf.predict(complex(1.5, -0.5), 0.1)
     assert abs(ekf.estimate.centre - complex(17.5, 7.5)) < 1e-9
-    assert ekf.P[2, 2] > CENTRING.initial_centre_sd_m ** 2          # and grows less sure of it
+    assert ekf.covariance[2, 2] > CENTRING.initial_centre_sd_m ** 2          # and grows less sure of it
+
+
+def matrix_update(x: np.ndarray, P: np.ndarray, position: complex, netto: float, noise: float, min_radius: float):
+    """The EKF's update in its textbook matrix form (the reference for the written-out floats)."""
+    w, r, cx, cy = x
+    d = np.array([cx - position.real, cy - position.imag])
+    e = math.exp(-(d @ d) / r ** 2)
+    h = np.array([e, 2 * w * (d @ d) / r ** 3 * e, *(-2 * w * d / r ** 2 * e)])
+    gain = P @ h / (h @ P @ h + noise ** 2)
+    x = x + gain * (netto - w * e)
+    P = P - np.outer(gain, P @ h)
+    return np.array([max(x[0], 0.0), max(x[1], min_radius), x[2], x[3]]), 0.5 * (P + P.T)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0.5, 5.0), st.floats(20.0, 120.0), st.complex_numbers(max_magnitude=150.0),
+       st.complex_numbers(max_magnitude=150.0), st.floats(-2.0, 6.0), st.integers(0, 30))
+def test_the_ekf_written_out_in_floats_is_the_matrix_kalman_update(w, r, centre, at, netto, earlier):
+    ekf = ThermalEKF(CENTRING, ThermalEstimate(w, r, centre))
+    rng = np.random.default_rng(earlier)
+    for k in range(earlier):                 # a covariance with off-diagonal terms, from earlier readings
+        ekf.predict(complex(0.3, -0.2), 0.1)
+        ekf.update(centre + 30.0 * complex(math.cos(0.4 * k), math.sin(0.4 * k)), 2.0 + rng.standard_normal())
+    x, P = np.array(ekf.x), ekf.covariance
+    ekf.update(at, netto)
+    x_ref, P_ref = matrix_update(x, P, at, netto, CENTRING.measurement_noise_mps, CENTRING.min_radius_m)
+    assert np.allclose(ekf.x, x_ref, rtol=1e-9, atol=1e-9)
+    assert np.allclose(ekf.covariance, P_ref, rtol=1e-9, atol=1e-9 * np.abs(P_ref).max())
+    assert np.array_equal(ekf.covariance, ekf.covariance.T)
 
 
 def test_the_ekf_keeps_the_radius_above_its_floor_and_the_strength_positive():

@@ -43,30 +43,11 @@
     <emptywt unit="KG">3.0</emptywt>
     <location name="CG" unit="M"><x>0.35</x><y>0</y><z>0</z></location>
   </mass_balance>
-  <ground_reactions>
-    <contact type="BOGEY" name="NOSE_SKID">
-      <location unit="M"><x>0.05</x><y>0</y><z>-0.08</z></location>
-      <static_friction>0.8</static_friction><dynamic_friction>0.5</dynamic_friction><rolling_friction>0.5</rolling_friction>
-      <spring_coeff unit="LBS/FT">120</spring_coeff><damping_coeff unit="LBS/FT/SEC">12</damping_coeff>
-      <max_steer unit="DEG">0</max_steer><brake_group>NONE</brake_group><retractable>0</retractable>
-    </contact>
-    <contact type="BOGEY" name="TAIL_SKID">
-      <location unit="M"><x>1.05</x><y>0</y><z>-0.04</z></location>
-      <static_friction>0.8</static_friction><dynamic_friction>0.5</dynamic_friction><rolling_friction>0.5</rolling_friction>
-      <spring_coeff unit="LBS/FT">120</spring_coeff><damping_coeff unit="LBS/FT/SEC">12</damping_coeff>
-      <max_steer unit="DEG">0</max_steer><brake_group>NONE</brake_group><retractable>0</retractable>
-    </contact>
-    <contact type="STRUCTURE" name="LEFT_TIP">
-      <location unit="M"><x>0.38</x><y>-1.5</y><z>0.05</z></location>
-      <static_friction>0.8</static_friction><dynamic_friction>0.5</dynamic_friction>
-      <spring_coeff unit="LBS/FT">120</spring_coeff><damping_coeff unit="LBS/FT/SEC">12</damping_coeff>
-    </contact>
-    <contact type="STRUCTURE" name="RIGHT_TIP">
-      <location unit="M"><x>0.38</x><y>1.5</y><z>0.05</z></location>
-      <static_friction>0.8</static_friction><dynamic_friction>0.5</dynamic_friction>
-      <spring_coeff unit="LBS/FT">120</spring_coeff><damping_coeff unit="LBS/FT/SEC">12</damping_coeff>
-    </contact>
-  </ground_reactions>
+  <!-- No ground contacts: a flight ends 2 m above ground (sim.flight.FlightConfig.floor_m, landed_out),
+       before any contact could touch, and JSBSim works out every contact's height above the terrain at every
+       step, flying or not: 4 contacts were 18 % of the instructions of a bare step (callgrind, with them and without).
+       The empty element stays: without one, JSBSim refuses to load the model. -->
+  <ground_reactions/>
   <propulsion/>
   <system file="path-following"/>   <!-- aircraft/systems/path-following.xml: the lateral guidance law -->
   <system file="inner-loops"/>      <!-- aircraft/systems/inner-loops.xml: the autopilot's inner loops -->

@@ -48,3 +48,19 @@ def split(coefficients: np.ndarray, t: float = 0.5) -> tuple[np.ndarray, np.ndar
         left.append(work[0])
         right.append(work[-1])
     return np.array(left), np.array(right[::-1])
+
+
+def power_coefficients(coefficients) -> list:
+    """Power-basis coefficients, highest first (``np.polyval``'s order), of the polynomial with these Bernstein
+    coefficients: a_j = C(n, j) sum_i (-1)^(j-i) C(j, i) b_i. Exact up to rounding, in plain Python numbers, each
+    sum added up left to right in a loop: not a fit (``np.polyfit`` goes through LAPACK, whose result depends on the
+    CPU's BLAS kernel), and not ``sum()``, which Python 3.12 compensates."""
+    b = list(coefficients)
+    n = len(b) - 1
+    low_first = []
+    for j in range(n + 1):
+        total = 0.0
+        for i in range(j + 1):
+            total = total + (-1) ** (j - i) * comb(j, i) * b[i]
+        low_first.append(comb(n, j) * total)
+    return low_first[::-1]
