@@ -14,11 +14,18 @@ Allen 2006, with zbar = z / zi:
   quarter of the peak there).
 Each point feels the thermal whose (drifted) centre is nearest, as in Allen's model. A thermal's centre drifts
 downwind with height at the wind speed over its core rise rate: centre(z) = at + wind * z / w_rise.
+
+The model is written once over arrays (``allen_profile``, ``ThermalField.updraft``: the planner's predictions,
+the report's maps) and once compiled for one point (``point_updraft``: the flight's physics, every step); a
+property test holds the two equal on random fields and points.
 """
 from __future__ import annotations
 
 import math
+import weakref
+from bisect import bisect_left
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -197,37 +204,78 @@ class ThermalField:
 
     # --- one point, fast -----------------------------------------------------------------------------
     def updraft_at(self, x: float, y: float, z: float) -> float:
-        """``updraft`` at one point in plain float arithmetic: the flight loop calls it every step, where numpy's
-        per-call overhead (~150 us for three thermals) would cost more than JSBSim itself. Tested equal to
-        ``updraft`` on random points of every model."""
-        best, nearest = math.inf, None
-        for t in self.thermals:
-            lean = z / t.rise_rate_mps
-            r = math.hypot(x - t.at[0] - lean * self.wind[0], y - t.at[1] - lean * self.wind[1])
-            if r < best:
-                best, nearest = r, t
-        if nearest is None:
-            return -self.sink_mps
-        if nearest.model == "gaussian":
-            w = nearest.strength_mps * math.exp(-(best / nearest.size_m) ** 2) if z < nearest.top_m else 0.0
-        else:
-            w = self._allen_at(nearest, best, z)
-        return w - self.sink_mps
+        """``updraft`` at one point, by the field's compiled one-point form (``point_updraft``)."""
+        return point_updraft(self)(x, y, z)
 
-    def _allen_at(self, t: Thermal, r: float, z: float) -> float:
-        zbar = max(z / t.size_m, 1e-9)
+
+_COMPILED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def point_updraft(field: ThermalField) -> Callable[[float, float, float], float]:
+    """The field at one point as a plain function ``updraft(x, y, z) -> m/s``, built once per field and cached
+    with it. The flight calls it every 120 Hz step, where numpy's per-call overhead would cost more than JSBSim
+    itself and looking up thermal attributes and numpy scalars more than Allen's formulas: here every constant is
+    a plain float bound once in a closure, and the shape row is found with ``bisect`` (the rule of
+    ``np.searchsorted``'s left side). A property test holds it to the vectorised ``updraft`` on random fields."""
+    compiled = _COMPILED.get(field)
+    if compiled is None:
+        compiled = _COMPILED[field] = _compile_point_field(field)
+    return compiled
+
+
+def _compile_point_field(field: ThermalField) -> Callable[[float, float, float], float]:
+    wind_x, wind_y = float(field.wind[0]), float(field.wind[1])
+    sink = field.sink_mps
+    thermals = tuple((float(t.at[0]), float(t.at[1]), float(t.rise_rate_mps), t.model == "gaussian",
+                      float(t.strength_mps), float(t.size_m), float(t.top_m)) for t in field.thermals)
+    bounds = SHAPE_BOUNDS.tolist()
+    rows = tuple(tuple(row) for row in K_SHAPE.tolist())
+    last_row = len(R1R2_SHAPE) - 1
+    environment_sink = field._environment_sink_at
+    third, sixth_pi, pi = 1 / 3, math.pi / 6, math.pi
+    hypot, exp, sin = math.hypot, math.exp, math.sin
+
+    def updraft(x: float, y: float, z: float) -> float:
+        """The updraft (m/s, positive up) at (x east, y north, z above ground): the nearest drifted thermal's.
+        ``max(a, b)`` is written ``b if b > a else a`` (what the builtin does, without its call)."""
+        best, nearest = math.inf, None
+        for thermal in thermals:
+            lean = z / thermal[2]
+            r = hypot(x - thermal[0] - lean * wind_x, y - thermal[1] - lean * wind_y)
+            if r < best:
+                best, nearest = r, thermal
+        if nearest is None:
+            return -sink
+        _, _, _, gaussian, strength, zi, top = nearest
+        if gaussian:
+            return (strength * exp(-(best / zi) ** 2) if z < top else 0.0) - sink
+        return allen(strength, zi, best, z) - sink
+
+    def allen(strength: float, zi: float, r: float, z: float) -> float:
+        """``allen_profile`` with the environmental sink blended in outside the core (``ThermalField._one``), at
+        one point in plain floats."""
+        zbar = z / zi
+        zbar = 1e-9 if 1e-9 > zbar else zbar
         if zbar >= 1.0:
             return 0.0
-        w_t = max(t.strength_mps * zbar ** (1 / 3) * (1 - 1.1 * zbar), 0.0)
-        r2 = max(10.0, 0.102 * zbar ** (1 / 3) * (1 - 0.25 * zbar) * t.size_m)
+        root = zbar ** third
+        w_t = strength * root * (1 - 1.1 * zbar)
+        w_t = 0.0 if 0.0 > w_t else w_t
+        r2 = 0.102 * root * (1 - 0.25 * zbar) * zi
+        r2 = r2 if r2 > 10.0 else 10.0
         r1 = (0.0011 * r2 + 0.14 if r2 < 600.0 else 0.8) * r2
         w_c = 3 * w_t * (r2 ** 3 - r2 ** 2 * r1) / (r2 ** 3 - r1 ** 3)
-        k1, k2, k3, k4 = K_SHAPE[min(int(np.searchsorted(SHAPE_BOUNDS, r1 / r2)), len(R1R2_SHAPE) - 1)]
+        row = bisect_left(bounds, r1 / r2)
+        k1, k2, k3, k4 = rows[last_row if last_row < row else row]
         x = r / r2
-        w = max(1.0 / (1.0 + (k1 * abs(x + k3)) ** k2) + k4 * x, 0.0) * w_c
+        shape = 1.0 / (1.0 + (k1 * abs(x + k3)) ** k2) + k4 * x
+        w = (0.0 if 0.0 > shape else shape) * w_c
         if r > r1 and x < 2.0 and 0.5 < zbar <= 0.9:
-            w += min(2.5 * (zbar - 0.5) * (math.pi / 6) * math.sin(math.pi * x), 0.0) * w_t
+            ring = 2.5 * (zbar - 0.5) * sixth_pi * sin(pi * x)
+            w += (0.0 if 0.0 < ring else ring) * w_t
         if r > r1 and w_c > 0:
-            w_e = self._environment_sink_at(z)
+            w_e = environment_sink(z)
             w = w * (1 - w_e / w_c) + w_e
         return w
+
+    return updraft

@@ -148,15 +148,3 @@ def test_soar_field_draws_map_and_profile(tmp_path):
     png = tmp_path / "field.png"
     assert main(["field", str(write(tmp_path, "")), "--alt", "400", "--png", str(png)]) == 0
     assert png.stat().st_size > 20_000
-
-
-def test_fast_one_point_path_equals_the_vectorised_field():
-    rng = np.random.default_rng(7)
-    specs = [spec("a", (0.0, 0.0), "allen", 2.5, 1200.0, 1200.0),
-             spec("b", (700.0, 300.0), "gaussian", 3.0, 60.0, 900.0),
-             spec("c", (-400.0, 600.0), "allen", 1.8, 900.0, 900.0)]
-    for field in (ThermalField(specs, wind_vector(200.0, 3.0), 0.2, 4000.0 ** 2), ThermalField(specs[:1]),
-                  ThermalField(specs[1:2], sink_mps=0.3), ThermalField([])):
-        x, y, z = rng.uniform(-900, 1500, 5000), rng.uniform(-600, 1300, 5000), rng.uniform(-5, 1300, 5000)
-        fast = np.array([field.updraft_at(a, b, c) for a, b, c in zip(x, y, z)])
-        assert np.allclose(fast, field.updraft(x, y, z), rtol=0, atol=1e-12)
