@@ -32,6 +32,11 @@ def polar_defaults(aircraft: str) -> dict[str, float]:
             "bank_limit_deg": polar["bank_limit_deg"]}
 
 
+class AircraftError(ValueError):
+    """An aircraft that cannot be found or loaded, or whose parameters are missing or out of range; the message
+    is one line naming the file, the entry and the value."""
+
+
 class PolarError(ValueError):
     """A polar.toml that cannot be used; the message is one line naming the file, the entry and the value."""
 
@@ -93,21 +98,33 @@ def polar_speed_range(aircraft: str) -> tuple[float, float]:
     return min(speeds), max(speeds)
 
 
-def circling_bank_deg(aircraft: str, default: float) -> float:
-    """The bank the autopilot circles thermals at (``[thermal.bank_deg]`` of the aircraft's params.toml, read
-    as plain data, as the polar is), so that the planner predicts the climb of the circle actually flown."""
-    return _autopilot_value(aircraft, "thermal", "bank_deg", default)
+def circling_bank_deg(aircraft: str) -> float:
+    """The bank the autopilot circles thermals at (``thermal.bank_deg`` of the aircraft's params.toml), so that
+    the planner predicts the climb of the circle actually flown."""
+    return autopilot_parameter(aircraft, "thermal", "bank_deg")
 
 
-def centring_bank_deg(aircraft: str, default: float) -> float:
-    """The largest bank the autopilot allows on a thermalling circle (``[centring.max_bank_deg]``): with the
+def centring_bank_deg(aircraft: str) -> float:
+    """The largest bank the autopilot allows on a thermalling circle (``centring.max_bank_deg``): with the
     circling bank it sets the circle's radius in wind (``flight_mechanics.thermalling_radius``)."""
-    return _autopilot_value(aircraft, "centring", "max_bank_deg", default)
+    return autopilot_parameter(aircraft, "centring", "max_bank_deg")
 
 
-def _autopilot_value(aircraft: str, section: str, key: str, default: float) -> float:
-    path = aircraft_folder(aircraft) / "params.toml"
+def params_file(aircraft: str) -> Path:
+    return aircraft_folder(aircraft) / "params.toml"
+
+
+def autopilot_parameter(aircraft: str, section: str, name: str) -> float:
+    """One value of the aircraft's params.toml, read as plain data (as the polar is: the planner never imports
+    the simulator, whose ``sim.params`` declares each parameter's unit and range and checks the whole file before
+    any flight or ``soar plan``). Raises AircraftError when the file or the value is missing or not a number."""
+    path = params_file(aircraft)
     if not path.exists():
-        return default
-    entry = tomllib.loads(path.read_text(encoding="utf-8")).get(section, {}).get(key, {})
-    return float(entry.get("value", default))
+        raise AircraftError(f"aircraft {aircraft!r} has no autopilot parameters: {path} is missing")
+    try:
+        value = tomllib.loads(path.read_text(encoding="utf-8")).get(section, {}).get(name)
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError, AttributeError) as exc:
+        raise AircraftError(f"{path}: not valid parameters ({' '.join(str(exc).split())})") from None
+    if not _finite(value):
+        raise AircraftError(f"{path}: {section}.{name} = {value!r:.60} must be a finite number")
+    return float(value)

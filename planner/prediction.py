@@ -30,7 +30,7 @@ import numpy as np
 from planner.air import ThermalField
 from planner.aircraft import centring_bank_deg, circling_bank_deg, load_polar
 from planner.energy import planned_gain, start_height_m
-from planner.flight_mechanics import DEFAULT_BANK_LIMIT_DEG, G, kappa_max, thermalling_radius
+from planner.flight_mechanics import G, kappa_max, thermalling_radius
 from planner.glide import GlidePolar
 from planner.ph.quintic import PHQuintic
 from planner.routes import GliderRoute
@@ -124,8 +124,8 @@ class Forecast:
         self.wind = self.air.wind_xy
         self.polar = GlidePolar(load_polar(scenario.aircraft))
         self.circling_speed = self.settings.cruise_speed_mps
-        bank = circling_bank_deg(scenario.aircraft, DEFAULT_BANK_LIMIT_DEG)
-        max_bank = centring_bank_deg(scenario.aircraft, bank)
+        bank = circling_bank_deg(scenario.aircraft)
+        max_bank = centring_bank_deg(scenario.aircraft)
         self.circling_radius = thermalling_radius(self.circling_speed, abs(self.wind), bank, max_bank)  # as flown
         self.circling_sink = float(self.polar.sink(self.circling_speed, math.radians(bank)))
         self.thermals = {t.id: t for t in scenario.thermals}

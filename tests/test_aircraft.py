@@ -23,6 +23,7 @@ def sgs126_polar():
     return measure_polar("sgs126")
 
 
+@pytest.mark.flight
 def test_sgs126_polar_matches_jsbsims_own_model_by_trim(sgs126_polar):
     assert sgs126_polar["best_glide_ratio"] == pytest.approx(26.0, abs=1.0)
     assert sgs126_polar["best_glide_speed_mps"] == pytest.approx(19.0, abs=1.5)
@@ -33,6 +34,7 @@ def test_sgs126_polar_matches_jsbsims_own_model_by_trim(sgs126_polar):
     assert sgs126_polar["best_glide_ratio"] == pytest.approx(by_trim, rel=0.01)
 
 
+@pytest.mark.flight
 def test_turn_radius_and_sink_follow_the_turn_equations(sgs126_polar):
     ours = tomllib.loads(polar_file(OURS).read_text())
     # sgs126's weak rudder leaves 1-2 deg of sideslip in steep turns, which widens them by up to ~7 %
@@ -53,6 +55,7 @@ def _leaves(doc, path: str = "") -> dict:
     return {path: doc}
 
 
+@pytest.mark.flight
 def test_our_polar_is_reproducible_from_the_command(tmp_path):
     """The shipped polar is what ``soar polar`` measures: the same keys and texts, and numbers equal up to the
     last bits (the fit's sums round differently on other CPUs and numpy builds: 1 ulp seen on a new machine)."""
@@ -80,6 +83,7 @@ def _trimmed(speed=12.0, bank=0.0, height=600.0):
     return airframe, trim
 
 
+@pytest.mark.flight
 def test_roll_rate_is_at_least_40_deg_per_second():
     airframe, trim = _trimmed()
     airframe.set_controls(1.0, 0.0, trim.elevator)
@@ -90,6 +94,7 @@ def test_roll_rate_is_at_least_40_deg_per_second():
     assert math.degrees(max(rates)) >= 40.0
 
 
+@pytest.mark.flight
 def test_spiral_stable_and_phugoid_damped():
     airframe, trim = _trimmed(bank=10.0)
     airframe.set_controls(0.0, 0.0, trim.elevator)          # controls fixed from here on
@@ -109,6 +114,7 @@ def test_spiral_stable_and_phugoid_damped():
     assert late < 0.5 * early
 
 
+@pytest.mark.flight
 @pytest.mark.parametrize("aircraft, speed", [(OURS, 12.0), ("sgs126", 19.0)])
 def test_uniform_updraft_gives_updraft_minus_polar_sink(aircraft, speed):
     updraft = 2.0
@@ -134,15 +140,23 @@ def test_an_aircraft_without_parameters_is_a_clear_error():
     assert main(["polar", "no-such-aircraft"]) == 2
 
 
-def test_parameters_name_the_missing_or_out_of_range_entry(tmp_path):
+def test_parameters_name_the_missing_unknown_or_out_of_range_entry(tmp_path):
+    """Each aircraft's file gives values only; their ranges are sim.params's, and every wrong entry is one line
+    naming the file, the entry and the value."""
     text = (aircraft_folder(OURS) / "params.toml").read_text()
     path = tmp_path / "params.toml"
-    for changed, message in ((text.replace("[inner.pitch_kd_per_rad_s]", "[inner.unused]"), "inner.unused is not a"),
-                             (text.replace("value = 2.0\nrange = [0.2, 20.0]", "value = 99.0\nrange = [0.2, 20.0]"),
-                              r"inner.bank_kp_per_rad.value = 99.0 is outside its range"),
-                             (text.replace("[guidance.course_gain_per_s]", "[guidance.other]"),
-                              "guidance.other is not a parameter")):
+    for changed, message in ((text.replace("pitch_kd_per_rad_s =", "unused ="), "inner.unused is not a parameter"),
+                             (text.replace("pitch_kd_per_rad_s =", "# pitch_kd_per_rad_s ="),
+                              r"inner.pitch_kd_per_rad_s is missing \(elevator per rad/s"),
+                             (text.replace("bank_kp_per_rad = 2.0", "bank_kp_per_rad = 99.0"),
+                              r"inner.bank_kp_per_rad = 99.0 is outside its range \[0.2, 20\] aileron/rad"),
+                             (text.replace("bank_kp_per_rad = 2.0", 'bank_kp_per_rad = "2"'),
+                              "inner.bank_kp_per_rad = '2' must be a finite number"),
+                             (text.replace("course_gain_per_s =", "other ="), "guidance.other is not a parameter"),
+                             (text + "[tactics]\n", r"\[tactics\] is not a parameter section")):
+        assert changed != text
         path.write_text(changed)
-        with pytest.raises(AircraftError, match=message):
+        with pytest.raises(AircraftError, match=message) as error:
             read_params(path)
+        assert "\n" not in str(error.value) and str(path) in str(error.value)
     assert read_params(aircraft_folder(OURS) / "params.toml") == load_params(OURS)

@@ -4,12 +4,23 @@ each aircraft's params.toml, its property in the JSBSim systems), the compass an
 the local frame of a scenario."""
 from __future__ import annotations
 
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import fields
+from pathlib import Path
+
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.air import ThermalField, point_updraft
+from planner.aircraft import AircraftError, autopilot_parameter, params_file
 from planner.scenario import Thermal, wind_vector
+from sim.params import JSBSIM_SECTIONS, SECTIONS, load_params
+
+ROOT = Path(__file__).resolve().parent.parent
+AIRCRAFT = ("coopsoar-uav", "sgs126")
 
 metres = st.floats(-3000.0, 3000.0, allow_nan=False)
 
@@ -25,7 +36,7 @@ def thermals(draw, ident: str) -> Thermal:
 
 
 @st.composite
-def fields(draw) -> ThermalField:
+def thermal_fields(draw) -> ThermalField:
     n = draw(st.integers(0, 4))
     wind = wind_vector(draw(st.floats(0.0, 360.0)), draw(st.sampled_from([0.0, 2.0]) | st.floats(0.0, 10.0)))
     area = draw(st.none() | st.floats(1e6, 1e8))
@@ -33,7 +44,7 @@ def fields(draw) -> ThermalField:
 
 
 @settings(max_examples=300, deadline=None)
-@given(fields(), st.lists(st.tuples(metres, metres, st.floats(-10.0, 4000.0)), min_size=1, max_size=40))
+@given(thermal_fields(), st.lists(st.tuples(metres, metres, st.floats(-10.0, 4000.0)), min_size=1, max_size=40))
 def test_the_compiled_point_field_is_allens_model_as_defined(field, points):
     """The flight's one-point field (``point_updraft``, also ``ThermalField.updraft_at``) gives the vectorised
     definition's updraft on random fields of every model, with wind, uniform and environmental sink, in and out
@@ -44,3 +55,43 @@ def test_the_compiled_point_field_is_allens_model_as_defined(field, points):
     assert np.allclose(at_points, field.updraft(x, y, z), rtol=0.0, atol=1e-12)
     assert [field.updraft_at(a, b, c) for a, b, c in points] == at_points.tolist()
     assert point_updraft(field) is one_point                       # compiled once per field
+
+
+def test_every_gain_jsbsim_reads_is_declared_once_and_every_declared_one_has_its_property():
+    """The gains of the inner loops and the guidance law are declared in sim.params (unit, range, note) and are
+    the ``ap/gain/<name>`` properties of the JSBSim systems, no more and no fewer; the other sections are the
+    Python autopilot's and have none."""
+    declared = {f.name for section in JSBSIM_SECTIONS for f in fields(SECTIONS[section])}
+    in_xml = set()
+    for path in (ROOT / "aircraft" / "systems").glob("*.xml"):
+        text = " ".join(node.text or "" for node in ET.parse(path).iter())
+        in_xml |= set(re.findall(r"ap/gain/([A-Za-z0-9_]+)", text))
+    assert declared and in_xml == declared
+    others = {f.name for section, kind in SECTIONS.items() if section not in JSBSIM_SECTIONS for f in fields(kind)}
+    assert not others & in_xml
+    for kind in SECTIONS.values():
+        for f in fields(kind):
+            low, high = f.metadata["range"]
+            assert low < high and f.metadata["unit"] and f.metadata["note"], f.name
+
+
+@pytest.mark.parametrize("aircraft", AIRCRAFT)
+def test_each_aircraft_gives_values_only_and_the_planner_reads_the_same_ones(aircraft):
+    text = params_file(aircraft).read_text()
+    assert not re.search(r"^\s*(value|range|note)\s*=", text, re.MULTILINE)
+    params = load_params(aircraft)
+    assert autopilot_parameter(aircraft, "thermal", "bank_deg") == params.thermal.bank_deg
+    assert autopilot_parameter(aircraft, "centring", "max_bank_deg") == params.centring.max_bank_deg
+
+
+def test_the_planners_reader_does_not_fall_back_silently(tmp_path, monkeypatch):
+    """An aircraft whose params.toml lacks the circling bank, or has none, is an error for the planner too: it
+    must not predict the climb of a circle the autopilot would not fly."""
+    folder = tmp_path / "aircraft" / "lacking"
+    folder.mkdir(parents=True)
+    monkeypatch.setattr("planner.aircraft.aircraft_folder", lambda name: tmp_path / "aircraft" / name)
+    with pytest.raises(AircraftError, match="has no autopilot parameters"):
+        autopilot_parameter("lacking", "thermal", "bank_deg")
+    (folder / "params.toml").write_text("[thermal]\nsettle_s = 20.0\n")
+    with pytest.raises(AircraftError, match=r"thermal.bank_deg = None must be a finite number"):
+        autopilot_parameter("lacking", "thermal", "bank_deg")
