@@ -16,6 +16,7 @@ from dataclasses import replace
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from planner.aircraft import polar_speed_range
 from planner.epp import plan_routes  # loads scipy's own BLAS now, so that the pin below reaches it too
 from planner.plans import GliderVisits, Plan, Visits
 from planner.prediction import Forecast
@@ -42,10 +43,29 @@ class InfeasibleScenario(Exception):
 def plan(scenario: Scenario, solver: str = "auto", vsp_only: bool = False) -> Plan:
     """Plan a scenario: VSP, then EPP unless ``vsp_only``. Raises InfeasibleScenario when no joint visitation
     plan exists; routes that break a constraint are kept in the plan, flagged (see :func:`route_problems`)."""
+    beaten = wind_beats_glider(scenario)
+    if beaten:
+        raise InfeasibleScenario(beaten)
     with threadpool_limits(limits=1, user_api="blas"):
         if scenario.planner.energy_model == "physical":
             return _plan_in_the_air(scenario, solver, vsp_only)
         return _plan_by_distance(scenario, solver, vsp_only)
+
+
+def wind_beats_glider(scenario: Scenario) -> str | None:
+    """Why the forecast wind leaves the glider no headway, or None. Below the airspeed a leg in any direction has
+    a positive ground speed; at or above it the legs against the wind have none. The thesis's bookkeeping is blind
+    to the wind and would call such a plan feasible (a 25 m/s headwind "ok" while the glider is blown back), and
+    the physical model's speed to fly goes at most to the polar's fastest measured speed."""
+    wind = math.hypot(*scenario.environment.wind_mps)
+    if scenario.planner.speed_to_fly:
+        airspeed, which = polar_speed_range(scenario.aircraft)[1], "fastest measured airspeed"
+    else:
+        airspeed, which = scenario.planner.cruise_speed_mps, "cruise airspeed"
+    if wind < airspeed:
+        return None
+    return (f"no feasible plan: the wind of {wind:g} m/s is at or above the glider's {which} of {airspeed:g} m/s, "
+            "so no leg against it makes headway")
 
 
 def _plan_by_distance(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:

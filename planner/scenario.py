@@ -82,6 +82,9 @@ CEILING_M = 6000.0        # every height below this: thermals top out near 5 km,
 COORDINATE_RANGE_M = 15_000.0
 MIN_SEPARATION_M = 1.0     # a glider's goal this far from its start at least (a route of zero length has no shape)
 ORIGIN_LAT_LIMIT_DEG = 80.0
+#: The most that Allen's environmental sink may reach: the air between thermals sinks a few tenths of a m/s on a
+#: real day (Allen 2006's mass balance), so a balancing area that gives more is too small for its thermals.
+ALLEN_SINK_LIMIT_MPS = 1.0
 #: File-name safe names (the scenario's, every id, the aircraft's): letters, digits, '.', '_', '-', no leading dot.
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")
 NAME_RULE = "must be 1-64 of A-Z a-z 0-9 . _ - (no leading dot): it names files and folders"
@@ -104,10 +107,17 @@ LIMITS: dict[str, Limit] = {
     "glider.goal_heading_deg": Limit(-360.0, 360.0, "deg", "a compass direction", low_open=False),
     "thermal.gain_m": Limit(0.0, CEILING_M, "m", "a climb below the ceiling", low_open=False, high_open=True),
     "thermal.energy_m": Limit(0.0, math.nan, "m", "at most glide_ratio x ceiling of range", low_open=False),
-    "thermal.w_star_mps": Limit(0.0, 10.0, "m/s", "Allen's convective velocity: 1-4 m/s on real days"),
-    "thermal.peak_mps": Limit(0.0, 15.0, "m/s", "the strongest thermals rise ~10 m/s"),
-    "thermal.zi_m": Limit(0.0, CEILING_M, "m", "mixing-layer depth (thermal top), below the ceiling"),
-    "thermal.radius_m": Limit(0.0, 2000.0, "m", "thermal cores are 30-300 m"),
+    # A thermal's strength is also the rise rate its column leans by (wind x height / rise rate): air rising at
+    # 1e-6 m/s leaned the column millions of metres downwind, and the planner ran out of memory following it.
+    # Allen 2006 (NASA/TM-2006-214382) fits w* of 1-3 m/s (monthly means at Desert Rock); Stull's "An
+    # Introduction to Boundary Layer Meteorology" (1988) gives w* of order 1-2 m/s, rarely beyond 5.
+    "thermal.w_star_mps": Limit(0.5, 6.0, "m/s", "Allen's convective velocity: real convective days span "
+                                "0.5-6 m/s (Allen 2006; Stull 1988)", low_open=False),
+    "thermal.peak_mps": Limit(0.5, 10.0, "m/s", "a thermal's core: ArduPilot SITL uses 2-5 m/s, the strongest "
+                              "thermals rise ~10 m/s", low_open=False),
+    "thermal.zi_m": Limit(100.0, CEILING_M, "m", "mixing-layer depth (thermal top): 0.5-3 km on convective days "
+                          "(Stull 1988), below the ceiling", low_open=False),
+    "thermal.radius_m": Limit(10.0, 1000.0, "m", "thermal cores are 30-300 m across", low_open=False),
     "environment.sink_mps": Limit(0.0, 5.0, "m/s", "uniform sink; more and no glider stays up", low_open=False),
     "environment.area_m2": Limit(0.0, (4 * COORDINATE_RANGE_M) ** 2, "m2", "within the local frame"),
     "environment.wind.speed_mps": Limit(0.0, 30.0, "m/s", "beyond a glider's speed", low_open=False),
@@ -592,6 +602,7 @@ def check_limits(path: Path, doc: dict, scenario: Scenario) -> None:
         _within(t, key, getattr(s, key), LIMITS[f"planner.{key}"])
     if math.isfinite(s.ceiling_m):
         _within(t, "ceiling_m", s.ceiling_m, LIMITS["planner.ceiling_m"])
+        _ceiling_above_the_starts(t, scenario)
     speeds = _speed_range(scenario.aircraft)
     if speeds is None:
         _within(t, "cruise_speed_mps", s.cruise_speed_mps, LIMITS["planner.cruise_speed_mps"])
@@ -628,12 +639,47 @@ def check_limits(path: Path, doc: dict, scenario: Scenario) -> None:
     env = Table(path, "environment", doc.get("environment", {}), "environment")
     _within(env, "sink_mps", scenario.environment.sink_mps, LIMITS["environment.sink_mps"])
     _within(env, "area_m2", scenario.environment.area_m2, LIMITS["environment.area_m2"])
+    _balancing_area(path, env, scenario)
     if env.has("wind"):
         w = Table(path, "environment.wind", env.data["wind"], "wind")
         for key in ("speed_mps", "from_deg"):
             _within(w, key, w.data[key], LIMITS[f"environment.wind.{key}"])
     _actual_limits(path, doc)
     _separations(path, doc, scenario)
+
+
+def _ceiling_above_the_starts(t: Table, scenario: Scenario) -> None:
+    """No glider starts above the ceiling, and the reserve is below it: no climb above the ceiling is possible,
+    so a start above it is a height the glider cannot have."""
+    s = scenario.planner
+    if s.reserve_m >= s.ceiling_m:
+        t.fail("ceiling_m", f"must be above the reserve_m of {s.reserve_m:g} m")
+    for i, glider in enumerate(scenario.gliders):
+        start = glider.altitude_m if glider.altitude_m is not None else s.reserve_m + glider.energy_m / s.glide_ratio
+        if start > s.ceiling_m:
+            t.fail("ceiling_m", f"must be at least glider[{i}]'s start height of {start:g} m (no glider starts "
+                                "above the ceiling)")
+
+
+def _balancing_area(path: Path, env: Table, scenario: Scenario) -> None:
+    """Allen's mass balance spreads the lift of the updrafts as sink over the rest of ``area_m2``: an area the
+    thermals nearly fill makes that sink absurd (an area of 1 m2 sank the air at 8,539 m/s), so the sink it gives,
+    in the forecast air and in the actual, is held to ALLEN_SINK_LIMIT_MPS."""
+    from planner.air import ThermalField  # local: planner.air builds on this module
+
+    area = scenario.environment.area_m2
+    for thermals in (scenario.thermals, scenario.actual_air.thermals):
+        tops = [t.size_m for t in thermals if t.model == "allen"]
+        if area is None or not tops:
+            continue
+        heights = [float(z) for z in range(int(max(tops)) + 1)]
+        sink = -float(ThermalField(list(thermals), area_m2=area).allen_environment_sink(heights).min())
+        if sink > ALLEN_SINK_LIMIT_MPS:
+            given = "" if env.has("area_m2") else " (the default: the bounding box grown by FIELD_MARGIN_M; give one)"
+            raise ScenarioError(path, "environment.area_m2", area,
+                                f"too small for its thermals{given}: Allen's mass balance would sink the air "
+                                f"between them at {sink:.3g} m/s, beyond {ALLEN_SINK_LIMIT_MPS:g} m/s (a few "
+                                "tenths on real days)")
 
 
 def _actual_limits(path: Path, doc: dict) -> None:

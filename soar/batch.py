@@ -145,6 +145,8 @@ def _distribution(path: Path, key: str, spec) -> tuple[str, float, float]:
         raise ScenarioError(path, f"{where}.{kind}", values, "must be two finite numbers")
     if kind == "uniform" and values[0] > values[1] or kind == "normal" and values[1] < 0:
         raise ScenarioError(path, f"{where}.{kind}", values, "needs lo <= hi (uniform) or sd >= 0 (normal)")
+    if key.endswith("_probability") and not (kind == "uniform" and 0.0 <= values[0] and values[1] <= 1.0):
+        raise ScenarioError(path, f"{where}.{kind}", values, "a probability: must be { uniform = [lo, hi] } within [0, 1]")
     return kind, float(values[0]), float(values[1])
 
 
