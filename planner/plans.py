@@ -185,6 +185,8 @@ class _Reader:
                 return math.inf
             if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
                 self.fail(f"{where}.{key}", value, "must be a number")
+            if math.isinf(value):     # the writer writes every non-finite number as null: 1e400 is damage
+                self.fail(f"{where}.{key}", value, "must be finite (too large for a float)")
             return float(value)
         if not isinstance(value, kind):
             self.fail(f"{where}.{key}", value, f"must be a {kind.__name__}")
@@ -206,6 +208,8 @@ def _read_leg(r: _Reader, data: dict, where: str) -> Leg:
             r.fail(f"{where}.preimage.w", w, "must hold three complex coefficients")
         curve = PHQuintic(r.point(r.get(preimage, "p0", f"{where}.preimage", list), f"{where}.preimage.p0"),
                           *(r.point(c, f"{where}.preimage.w[{k}]") for k, c in enumerate(w)))
+        if "control_points" in data:
+            _check_control_points(r, data["control_points"], curve, where)
     else:
         points = r.get(data, "control_points", where, list)
         if len(points) != 6:
@@ -220,6 +224,24 @@ def _read_leg(r: _Reader, data: dict, where: str) -> Leg:
     return Leg(r.get(data, "from", where, str), r.get(data, "to", where, str), curve,
                r.get(data, "straight_line_m", where, float), r.get(data, "max_curvature", where, float), violations,
                None if airspeed is None else r.get(data, "airspeed_mps", where, float))
+
+
+#: How far a written control point may be from the one its preimage gives (both are written from one curve, to
+#: the last digit; more is an edit of one copy and not the other).
+CONTROL_POINT_TOLERANCE_M = 1e-6
+
+
+def _check_control_points(r: _Reader, points, curve: PHQuintic, where: str) -> None:
+    """The control points a plan carries for people and plots are the preimage's: a plan whose two copies of a
+    curve disagree was edited in one place, and flying the preimage would silently ignore the edit."""
+    if not isinstance(points, list) or len(points) != 6:
+        r.fail(f"{where}.control_points", points, "must hold six points")
+    for k, (written, exact) in enumerate(zip(points, curve.control_points())):
+        point = r.point(written, f"{where}.control_points[{k}]")
+        if abs(point - exact) > CONTROL_POINT_TOLERANCE_M * max(1.0, abs(exact)):
+            r.fail(f"{where}.control_points[{k}]", written, f"disagrees with the preimage, which gives "
+                                                          f"[{exact.real:.6g}, {exact.imag:.6g}] (edit both or drop "
+                                                          "the preimage)")
 
 
 def _read_prediction(r: _Reader, data: dict, where: str) -> RoutePrediction | None:

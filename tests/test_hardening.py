@@ -185,6 +185,8 @@ def _swap(d):
 def _move(d):
     for leg in d["epp"]["gliders"][0]["legs"]:
         leg["preimage"]["p0"][0] += 1e6
+        for point in leg["control_points"]:         # both copies of the curve, moved alike
+            point[0] += 1e6
 
 
 def _nan(d):
