@@ -2,18 +2,28 @@
 one derived scenario and returns its summary rows. One code path serves a local process pool, a Dask cluster
 (``--scheduler``) and a Dask LocalCluster (``--dask-local``): each executor gets the same task function.
 
-Each run has a stable id (scenario, aircraft, sample, seed) and a folder ``DIR/<run-id>/`` holding its derived
-scenario (``soar fly`` on it reproduces the run exactly) and its recordings. ``DIR/results.parquet`` (CSV when
+Each run has a stable id (sweep, scenario, aircraft, energy model, way of flying, sample, seed) and a folder
+``DIR/<run-id>/`` holding its derived scenario (``soar fly`` on it reproduces the run exactly) and its
+recordings. Every row also carries the run's key, a digest of what the run computes (the derived scenario, the
+aircraft's files, the seed, the way of flying and BATCH_FORMAT): the same command after a change to the sweep
+or its scenarios flies again exactly the runs whose key changed, and says so. ``DIR/results.parquet`` (CSV when
 pyarrow is missing) is rewritten atomically as each run finishes, so an interrupted batch keeps every finished
 row and the same command completes the rest. A failing run becomes a row with its error; the same command
-runs the error rows again (RETRIED_OUTCOMES), and ``soar batch`` exits 5 while any remain. Pool workers die with
+runs the error rows again (RETRIED_OUTCOMES), and ``soar batch`` exits 5 while any remain. An infeasible run is
+a result (outcome ``infeasible``), kept like a flight. ``DIR/batch.json`` names the folder's sweep: another
+sweep is refused unless ``overwrite``, and a lock refuses a second batch while one runs. Pool workers die with
 the batch (PR_SET_PDEATHSIG), and Ctrl-C or SIGTERM ends them.
 """
 from __future__ import annotations
 
+import fcntl
+import functools
+import hashlib
+import json
 import math
 import os
 import re
+import shutil
 import signal
 import sys
 import time
@@ -24,8 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.planning import InfeasibleScenario
 from planner.scenario import ENERGY_MODELS, NAME_PATTERN, NAME_RULE, THERMAL_DEFAULTS, ScenarioError, Table
-from sim.params import AircraftError, check_flyable
+from sim.params import AircraftError, aircraft_dir, check_flyable
 from soar.formats.cup import load_scenario, resolve_names
 from soar.summary import percent_error
 
@@ -33,6 +44,10 @@ SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft", "energ
 MAX_RUNS = 10_000           # runs per sweep (samples x scenarios x aircraft x models): each writes a folder first
 #: A re-run of a batch keeps every finished row and runs again those whose row is an error (the cause may be gone).
 RETRIED_OUTCOMES = {"error"}
+#: The meaning of a run's row: part of every run's key, so a soar that computes rows differently flies them again.
+BATCH_FORMAT = 1
+MANIFEST = "batch.json"       # the folder's sweep and every run folder it made
+LOCK = ".batch.lock"          # held (flock) while a batch writes into the folder
 VARY_KEYS = {"thermal_strength_scale", "thermal_jitter_m", "interest_point_jitter_m", "wind_speed_mps",
              "wind_from_deg", "start_height_offset_m"}
 #: Variations of the actual air only (the forecast, which the planner sees, stays the base scenario's): each draws
@@ -52,6 +67,7 @@ class Task:
     seed: int = 0                # the sensors' noise (soar fly --seed reproduces the run)
     replan: bool = True
     share_thermals: bool = True
+    key: str = ""                # digest of what the run computes (run_key)
 
 
 # --- sweep file ------------------------------------------------------------------------------------------
@@ -78,11 +94,13 @@ def load_sweep(path: str | Path) -> dict:
                                                             for f in files):
         raise ScenarioError(path, "sweep.scenarios", files, "must be a list of scenario paths")
     scenarios = [(path.parent / f).resolve() for f in files]
+    _once_each(path, "sweep.scenarios", scenarios)
     for f in scenarios:
         load_scenario(f)                                   # a bad base is a bad input, not a failed run
     aircraft = sweep.get("aircraft", [None])
     if not isinstance(aircraft, list) or not aircraft or not all(a is None or isinstance(a, str) for a in aircraft):
         raise ScenarioError(path, "sweep.aircraft", aircraft, "must be a non-empty list of aircraft names")
+    _once_each(path, "sweep.aircraft", aircraft)
     for k, plane in enumerate(aircraft):
         if plane is not None:
             if not NAME_PATTERN.fullmatch(plane):
@@ -94,6 +112,7 @@ def load_sweep(path: str | Path) -> dict:
     models = sweep.get("energy_model", [None])
     if not isinstance(models, list) or not models or not all(m is None or m in ENERGY_MODELS for m in models):
         raise ScenarioError(path, "sweep.energy_model", models, f"must be a list of {', '.join(ENERGY_MODELS)}")
+    _once_each(path, "sweep.energy_model", models)
     modes = _flight_modes(t)
     samples = t.number("samples", minimum=1)
     if samples != int(samples):
@@ -111,8 +130,30 @@ def load_sweep(path: str | Path) -> dict:
     vary = {}
     for key, spec in doc.get("vary", {}).items():
         vary[key] = _distribution(path, key, spec)
-    return {"name": name, "scenarios": scenarios, "samples": int(samples),
+    return {"name": name, "scenarios": scenarios, "labels": _scenario_labels(path, scenarios), "samples": int(samples),
             "seed": int(seed), "aircraft": aircraft, "energy_model": models, "modes": modes, "vary": vary}
+
+
+def _once_each(path: Path, field: str, values: list) -> None:
+    """A list entry given twice would be two runs of one id (one folder, one flight, two rows): refused."""
+    for k, value in enumerate(values):
+        if value in values[:k]:
+            raise ScenarioError(path, f"{field}[{k}]", str(value), "is given twice")
+
+
+def _scenario_labels(path: Path, scenarios: list[Path]) -> list[str]:
+    """Each scenario's part of its runs' ids: the file's stem, or, where two files share a stem (a/s.toml and
+    b/s.toml), its path below the files' common folder (a_s, b_s)."""
+    stems = [f.stem for f in scenarios]
+    if len(set(stems)) < len(stems):
+        common = Path(os.path.commonpath(scenarios))
+        stems = ["_".join(f.relative_to(common).with_suffix("").parts) for f in scenarios]
+    labels = [re.sub(r"[^A-Za-z0-9._-]", "_", stem) for stem in stems]
+    for k, label in enumerate(labels):
+        if label in labels[:k]:
+            raise ScenarioError(path, f"sweep.scenarios[{k}]", str(scenarios[k]),
+                                f"gives its runs the name {label!r} of another file's runs: rename one of them")
+    return labels
 
 
 def _flight_modes(t: Table) -> list[tuple[bool, bool]]:
@@ -219,11 +260,11 @@ def _jitter(at: list, distance: float, rng: np.random.Generator) -> list:
 
 
 def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
-    """Every run of the sweep, with its derived scenario written to its folder."""
+    """Every run of the sweep, with its derived scenario written to its folder and its key."""
     import tomli_w
 
     out_tasks = []
-    for base_path in sweep["scenarios"]:
+    for base_path, stem in zip(sweep["scenarios"], sweep["labels"]):
         base = resolve_names(tomllib.loads(base_path.read_text(encoding="utf-8")), base_path)
         for aircraft in sweep["aircraft"]:
             plane = aircraft or base.get("scenario", {}).get("aircraft", "coopsoar-uav")
@@ -231,26 +272,51 @@ def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
                 for sample in range(sweep["samples"]):
                     rng = np.random.default_rng([sweep["seed"], sample])
                     values = draw(sweep["vary"], rng)
-                    stem = re.sub(r"[^A-Za-z0-9._-]", "_", base_path.stem)
                     label = (f"-{model}" if model else "") + _mode_label(replan, share, sweep["modes"])
                     run_id = f"{sweep['name']}-{stem}-{plane}{label}-s{sample:03d}-seed{sweep['seed']}"
                     folder = out / run_id
                     folder.mkdir(parents=True, exist_ok=True)
                     path = folder / "scenario.toml"
-                    path.write_text(tomli_w.dumps(derive(base, values, rng, aircraft, run_id, model)), encoding="utf-8")
+                    text = tomli_w.dumps(derive(base, values, rng, aircraft, run_id, model))
+                    path.write_text(text, encoding="utf-8")
                     seed = int(np.random.SeedSequence([sweep["seed"], sample]).generate_state(1)[0])
-                    out_tasks.append(Task(run_id, str(path), values, record, str(folder), seed, replan, share))
+                    key = run_key(text, plane, seed, replan, share)
+                    out_tasks.append(Task(run_id, str(path), values, record, str(folder), seed, replan, share, key))
     return out_tasks
+
+
+def run_key(scenario_text: str, aircraft: str, seed: int, replan: bool, share_thermals: bool) -> str:
+    """A digest of everything a run's rows depend on: the derived scenario (its variations, energy model and
+    aircraft name), the aircraft's files, the sensors' seed, the way of flying and BATCH_FORMAT. (The recording
+    options are not in it: they change the files a run writes, not its rows.)"""
+    parts = [BATCH_FORMAT, scenario_text, _aircraft_digest(aircraft), seed, replan, share_thermals]
+    return hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:20]
+
+
+@functools.cache
+def _aircraft_digest(name: str) -> str:
+    """The aircraft's model, parameters and polar and the shared autopilot systems, as one digest: a re-measured
+    polar or a retuned autopilot changes every run flown with them."""
+    root = aircraft_dir(name)
+    digest = hashlib.sha256()
+    for path in sorted([*(root / name).glob("*.xml"), *(root / name).glob("*.toml"), *(root / "systems").glob("*.xml")]):
+        digest.update(f"{path.relative_to(root)}\0".encode() + path.read_bytes())
+    return digest.hexdigest()
 
 
 # --- one run (the task every executor runs) --------------------------------------------------------------
 def run_task(task: Task) -> list[dict]:
-    """Plan and fly one derived scenario; its summary rows (one per glider), or one row with the error."""
+    """Plan and fly one derived scenario; its summary rows (one per glider), or one row saying why there is no
+    flight: ``infeasible`` (a result: no plan reaches the goals) or ``error``."""
     started = time.perf_counter()
-    base = {"run_id": task.run_id, "seed": task.seed, "replan": task.replan, "share_thermals": task.share_thermals,
-            **{f"vary_{k}": v for k, v in task.variation.items()}}
+    base = {"run_id": task.run_id, "run_key": task.key, "seed": task.seed, "replan": task.replan,
+            "share_thermals": task.share_thermals, **{f"vary_{k}": v for k, v in task.variation.items()}}
     try:
         summary = _fly(task)
+    except InfeasibleScenario as exc:
+        _clear_earlier_flight(Path(task.folder))
+        return [{**base, "glider": "", "outcome": "infeasible", "error": "",
+                 "wall_time_s": time.perf_counter() - started, "detail": " ".join(str(exc).split())}]
     except Exception as exc:                          # a failed run is a row, never the end of the batch
         message = f"{type(exc).__name__}: {exc}".splitlines()[0]
         return [{**base, "glider": "", "outcome": "error", "error": message,
@@ -281,6 +347,17 @@ def run_task(task: Task) -> list[dict]:
     return rows
 
 
+def _clear_earlier_flight(folder: Path) -> None:
+    """A run found infeasible flies nothing: the files of its earlier flight (its scenario since changed) go, so
+    that the folder matches its row. The folder is the batch's own (``tasks`` made it): all but the derived
+    scenario goes."""
+    for path in folder.iterdir():
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        elif path.name != "scenario.toml":
+            path.unlink()
+
+
 def _fly(task: Task) -> dict:
     from soar.mission import run_mission
 
@@ -299,8 +376,22 @@ def results_path(out: Path) -> Path:
 
 
 def read_results(path: Path) -> list[dict]:
+    """The rows of a results file (none when it does not exist); ScenarioError naming the file when it is not
+    one that ``soar batch`` wrote (truncated, foreign, not readable)."""
     if not path.exists():
         return []
+    try:
+        rows = _rows(path)
+    except Exception as exc:                      # pyarrow's and csv's errors on a damaged file have no one base
+        raise ScenarioError(path, "file", str(path), f"not a readable results file ({type(exc).__name__}: "
+                            f"{' '.join(str(exc).split())[:160]}): give --overwrite to replace it") from None
+    if not all(isinstance(r.get("run_id"), str) and isinstance(r.get("outcome"), str) for r in rows):
+        raise ScenarioError(path, "file", str(path), "not a results file of soar batch (no run_id and outcome "
+                            "columns): give --overwrite to replace it")
+    return rows
+
+
+def _rows(path: Path) -> list[dict]:
     if path.suffix == ".parquet":
         import pyarrow.parquet as pq
 
@@ -399,40 +490,157 @@ class _Dask:
 
 
 def run_batch(sweep_path: str | Path, out: str | Path, workers: int = 1, scheduler: str | None = None,
-              dask_local: int | None = None, record: str = "mcap", progress: bool | None = None) -> Path:
-    """Run (or complete) a sweep; returns the results file."""
+              dask_local: int | None = None, record: str = "mcap", progress: bool | None = None,
+              overwrite: bool = False) -> Path:
+    """Run (or complete) a sweep: fly the runs that have no row, whose row is an error, or whose key changed;
+    returns the results file. ScenarioError when the folder holds another sweep's batch (unless ``overwrite``,
+    which replaces it: every run is flown again), its results file is damaged, or another batch is writing it."""
     sweep = load_sweep(sweep_path)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    path = results_path(out)
-    rows = [r for r in read_results(path) if r["outcome"] not in RETRIED_OUTCOMES]   # error rows run again
-    done = {r["run_id"] for r in rows}
-    todo = [t for t in tasks(sweep, out, record) if t.run_id not in done]
-    executor = _Dask(scheduler, dask_local) if scheduler or dask_local else _Pool(workers)
-    report = _Progress(len(todo) + len(done), len(done), progress)
+    with _locked(out):
+        path = results_path(out)
+        earlier = _earlier_batch(out, sweep["name"], path, overwrite)
+        all_tasks = tasks(sweep, out, record)
+        _write_manifest(out, sweep["name"], earlier["runs"] + [t.run_id for t in all_tasks])
+        rows, todo = _what_to_fly(earlier["rows"], all_tasks)
+        if rows != earlier["rows"]:                     # rows of changed runs, or of runs no longer in the sweep
+            write_results(rows, path)
+        rows = _fly_all(todo, rows, path, len(all_tasks), _executor(workers, scheduler, dask_local), progress)
+        from soar.batch_report import write_batch_report
+
+        write_batch_report(rows, out, sweep["name"])
+    return path
+
+
+def _executor(workers: int, scheduler: str | None, dask_local: int | None):
+    return _Dask(scheduler, dask_local) if scheduler or dask_local is not None else _Pool(workers)
+
+
+def _fly_all(todo: list[Task], rows: list[dict], path: Path, total: int, executor, progress: bool | None) -> list[dict]:
+    """Fly the tasks, adding each run's rows to ``rows`` and rewriting the results file as each finishes."""
+    report = _Progress(total, progress)
     aborted = True
     try:
         futures = [executor.submit(t) for t in todo]
         for future in executor.as_completed(futures):
-            finished = future.result()
-            rows = sorted(rows + finished, key=lambda r: (r["run_id"], r["glider"]))
+            rows = sorted(rows + future.result(), key=lambda r: (r["run_id"], r["glider"]))
             write_results(rows, path)
-            report.step(finished)
+            report.step(rows)
         aborted = False
     finally:
         executor.close(abort=aborted)
         report.close()
-    from soar.batch_report import write_batch_report
+    return rows
 
-    write_batch_report(rows, out, sweep["name"])
-    return path
+
+def _what_to_fly(rows: list[dict], all_tasks: list[Task]) -> tuple[list[dict], list[Task]]:
+    """The earlier rows to keep and the tasks to fly, saying (one line each) how many runs are kept, changed,
+    failed last time, not flown yet, and no longer in the sweep."""
+    earlier: dict[str, list[dict]] = {}
+    for r in rows:
+        earlier.setdefault(r["run_id"], []).append(r)
+    groups: dict[str, list[Task]] = {"kept": [], "changed": [], "failed": [], "new": []}
+    for t in all_tasks:
+        old = earlier.get(t.run_id)
+        group = ("new" if old is None else "changed" if any(r.get("run_key") != t.key for r in old)
+                 else "failed" if any(r["outcome"] in RETRIED_OUTCOMES for r in old) else "kept")
+        groups[group].append(t)
+    dropped = len(set(earlier) - {t.run_id for t in all_tasks})
+    said = {"kept": "already flown: kept", "changed": "changed since the last batch: re-flying {them}",
+            "failed": "failed last time: flying {them} again", "new": "not flown yet"}
+    for group, what in said.items():
+        if groups[group]:
+            _say(len(groups[group]), what)
+    if dropped:
+        _say(dropped, "no longer in the sweep: {their} rows are dropped (the folders are kept)")
+    todo = groups["changed"] + groups["failed"] + groups["new"]
+    if not todo:
+        print("batch: nothing to fly", flush=True)
+    kept = [r for t in groups["kept"] for r in earlier[t.run_id]]
+    return sorted(kept, key=lambda r: (r["run_id"], r["glider"])), sorted(todo, key=lambda t: t.run_id)
+
+
+def _say(count: int, what: str) -> None:
+    one = count == 1
+    words = {"them": "it" if one else "them", "their": "its" if one else "their"}
+    print(f"batch: {count} run{'' if one else 's'} {what.format(**words)}", flush=True)
+
+
+# --- the output folder -----------------------------------------------------------------------------------
+def _locked(out: Path):
+    """The folder's lock file, open and holding an exclusive flock (released on close, and by the kernel when the
+    batch is killed); ScenarioError when another batch holds it."""
+    lock = open(out / LOCK, "a+")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        lock.close()
+        raise ScenarioError(out, "output", str(out), "is in use by another soar batch (wait for it to finish, or "
+                            "give another -o folder)") from None
+    return lock
+
+
+def _earlier_batch(out: Path, name: str, path: Path, overwrite: bool) -> dict:
+    """The rows and run folders of the batch already in ``out``: refused when it is another sweep's (a results
+    file without a manifest counts as another's), unless ``overwrite``, which removes that batch."""
+    if overwrite:
+        _remove_batch(out)
+        return {"rows": [], "runs": []}
+    manifest = _read_manifest(out)
+    if manifest is None and path.exists():
+        raise ScenarioError(out, "output", str(out), f"holds {path.name} of a batch without {MANIFEST} (another "
+                            "sweep, or an older soar): give --overwrite to replace it, or another -o folder")
+    if manifest is not None and manifest["sweep"] != name:
+        raise ScenarioError(out, "output", str(out), f"holds the batch of sweep {manifest['sweep']!r}, not "
+                            f"{name!r}: give --overwrite to replace it, or another -o folder")
+    return {"rows": read_results(path), "runs": manifest["runs"] if manifest else []}
+
+
+def _read_manifest(out: Path) -> dict | None:
+    path = out / MANIFEST
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(path, "file", str(path), f"not readable ({exc}): give --overwrite to replace the "
+                            "batch") from None
+    if not (isinstance(manifest, dict) and isinstance(manifest.get("sweep"), str)
+            and isinstance(manifest.get("runs"), list) and all(isinstance(r, str) for r in manifest["runs"])):
+        raise ScenarioError(path, "file", str(path), "not a batch manifest: give --overwrite to replace the batch")
+    return manifest
+
+
+def _write_manifest(out: Path, name: str, runs: list[str]) -> None:
+    """The folder's sweep and every run folder its batches made (``--overwrite`` removes exactly those)."""
+    manifest = {"format_version": BATCH_FORMAT, "sweep": name, "runs": sorted(set(runs))}
+    tmp = out / f".partial-{MANIFEST}"
+    tmp.write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
+    os.replace(tmp, out / MANIFEST)
+
+
+def _remove_batch(out: Path) -> None:
+    """Remove what a batch wrote: its run folders (those its manifest lists, when it can be read), results,
+    report and manifest."""
+    try:
+        runs = (_read_manifest(out) or {"runs": []})["runs"]
+    except ScenarioError:
+        runs = []
+    for run in runs:
+        folder = out / run
+        if NAME_PATTERN.fullmatch(run) and folder.is_dir() and not folder.is_symlink():
+            shutil.rmtree(folder)
+    for name in ("results.parquet", "results.csv", "batch-report.md", "batch-report.html", "batch-report.png",
+                 MANIFEST):
+        (out / name).unlink(missing_ok=True)
 
 
 class _Progress:
     """A progress bar on a terminal; plain periodic lines elsewhere (CI)."""
 
-    def __init__(self, total: int, done: int, bar: bool | None):
-        self.total, self.done, self.failed = total, done, 0
+    def __init__(self, total: int, bar: bool | None):
+        self.total = total
         self.bar = sys.stdout.isatty() and not os.environ.get("CI") if bar is None else bar
         self.last = time.monotonic()
         if self.bar:
@@ -440,16 +648,17 @@ class _Progress:
 
             self.progress = Progress(transient=False)
             self.progress.start()
-            self.job = self.progress.add_task("runs", total=total, completed=done)
+            self.job = self.progress.add_task("runs", total=total)
 
     def step(self, rows: list[dict]) -> None:
-        self.done += 1
-        self.failed += any(r["outcome"] != "goal" for r in rows)
+        """Show the batch's state from all its rows (kept and new), counted as ``soar batch``'s last line counts."""
+        runs = {r["run_id"] for r in rows}
+        at_goal = len(runs - {r["run_id"] for r in rows if r["outcome"] != "goal"})
         if self.bar:
-            self.progress.update(self.job, completed=self.done)
-        elif time.monotonic() - self.last > 10.0 or self.done == self.total:
+            self.progress.update(self.job, completed=len(runs))
+        elif time.monotonic() - self.last > 10.0 or len(runs) == self.total:
             self.last = time.monotonic()
-            print(f"batch: {self.done}/{self.total} runs finished, {self.failed} not at goal", flush=True)
+            print(f"batch: {len(runs)}/{self.total} runs finished, {at_goal} with every glider at its goal", flush=True)
 
     def close(self) -> None:
         if self.bar:

@@ -39,11 +39,13 @@ def _picture(rows: list[dict]) -> bytes:
 def _stats(rows: list[dict]) -> list[tuple[str, str]]:
     runs = {r["run_id"] for r in rows}
     failed_runs = {r["run_id"] for r in rows if r.get("outcome") != "goal"}
-    gliders = [r for r in rows if r.get("outcome") != "error"]
+    gliders = [r for r in rows if r.get("outcome") not in ("error", "infeasible")]
     out = [("runs", str(len(runs))), ("runs with every glider at its goal", f"{len(runs) - len(failed_runs)}"
                                       f" ({100 * (len(runs) - len(failed_runs)) / max(len(runs), 1):.0f} %)"),
            ("gliders flown", str(len(gliders))), ("runs that failed with an error",
-                                                  str(len({r['run_id'] for r in rows if r.get('outcome') == 'error'})))]
+                                                  str(len({r['run_id'] for r in rows if r.get('outcome') == 'error'}))),
+           ("runs with no feasible plan (not flown)",
+            str(len({r['run_id'] for r in rows if r.get('outcome') == 'infeasible'})))]
     for key, label in (("cruise_error_thesis_pct", "thesis model error, mean / max |.|"),
                        ("cruise_error_turn_aware_pct", "turn-aware model error, mean / max |.|")):
         v = _numbers(rows, key)

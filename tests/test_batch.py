@@ -28,6 +28,7 @@ def pool_rows(tmp_path_factory):
     return out, read_results(results_path(out))
 
 
+@pytest.mark.flight
 def test_pool_runs_every_sample_and_writes_the_report(pool_rows):
     out, rows = pool_rows
     assert len(rows) == 4 and len({r["run_id"] for r in rows}) == 4
@@ -40,12 +41,14 @@ def test_pool_runs_every_sample_and_writes_the_report(pool_rows):
     assert (out / "batch-report.html").read_text().count("data:image/png;base64,") == 1
 
 
+@pytest.mark.flight
 def test_dask_local_cluster_gives_identical_rows(pool_rows, tmp_path):
     _, rows = pool_rows
     assert main(["batch", str(SMOKE), "-o", str(tmp_path), "--dask-local", "2", "--record", "none"]) == 0
     assert strip(read_results(results_path(tmp_path))) == strip(rows)
 
 
+@pytest.mark.flight
 def test_derived_scenario_reproduces_its_run(pool_rows, tmp_path):
     out, rows = pool_rows
     row = rows[1]
@@ -57,6 +60,7 @@ def test_derived_scenario_reproduces_its_run(pool_rows, tmp_path):
     assert glider["final_height_m"] == row["arrival_height_m"]
 
 
+@pytest.mark.flight
 def test_killed_batch_resumes_without_duplicates(pool_rows, tmp_path):
     _, rows = pool_rows
     command = [sys.executable, "-m", "soar", "batch", str(SMOKE), "-o", str(tmp_path), "--workers", "1",
@@ -90,6 +94,7 @@ def test_failing_runs_become_error_rows(tmp_path):
 
 @pytest.mark.parametrize("edit, field", [(("samples = 4", "samples = 0"), "sweep.samples"),
                                          (("seed = 1", "seed = 1\nspeed = 3"), "sweep.speed"),
+                                         (("seed = 1", "seed = -1"), "sweep.seed"),
                                          (("wind_speed_mps = { uniform = [0.0, 2.0] }", "gusts = { uniform = [0, 1] }"),
                                           "vary.gusts"),
                                          (("{ uniform = [0.8, 1.2] }", "{ uniform = [1.2, 0.8] }"),
