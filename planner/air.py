@@ -24,12 +24,9 @@ from __future__ import annotations
 import math
 import weakref
 from bisect import bisect_left
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
-
-from planner.scenario import Environment, Scenario, Thermal, load_scenario
 
 #: Allen 2006 table 1: r1/r2 and (k1, k2, k3, k4) of the bell-shaped profile
 R1R2_SHAPE = np.array([0.14, 0.25, 0.36, 0.47, 0.58, 0.69, 0.80])
@@ -98,12 +95,13 @@ def gaussian_profile(r: np.ndarray, z: np.ndarray, peak: float, radius: float, t
 
 class ThermalField:
     """Several thermals (``planner.scenario.Thermal``: place and updraft model), an optional uniform wind
-    (thermals drift downwind with height) and environmental sink.
+    (thermals drift downwind with height) and environmental sink. The field knows the scenario's types by their
+    attributes only: ``planner.scenario`` checks a scenario's air with it.
 
     ``updraft(x, y, z)`` is vectorised over numpy arrays (metres, local x east / y north, z above ground) and gives
     m/s, positive up."""
 
-    def __init__(self, thermals: list[Thermal], wind_mps: tuple[float, float] = (0.0, 0.0),
+    def __init__(self, thermals: list, wind_mps: tuple[float, float] = (0.0, 0.0),
                  sink_mps: float = 0.0, area_m2: float | None = None):
         self.thermals = list(thermals)
         self.wind = np.array(wind_mps, dtype=float)
@@ -114,13 +112,13 @@ class ThermalField:
         self._tabulate_environment_sink()
 
     @classmethod
-    def of(cls, scenario: Scenario) -> "ThermalField":
+    def of(cls, scenario) -> "ThermalField":
         """The field of a scenario's forecast thermals and environment (what the planner sees)."""
-        env: Environment = scenario.environment
+        env = scenario.environment
         return cls(list(scenario.thermals), env.wind_mps, env.sink_mps, env.area_m2)
 
     @classmethod
-    def actual(cls, scenario: Scenario) -> "ThermalField":
+    def actual(cls, scenario) -> "ThermalField":
         """The field of the air the flight meets (``Scenario.actual_air``): the physics' field, never the
         planner's or the autopilot's."""
         air = scenario.actual_air
@@ -129,11 +127,6 @@ class ThermalField:
 
     def has(self, thermal_id: str) -> bool:
         return thermal_id in self._index
-
-    @classmethod
-    def from_scenario(cls, path: str | Path) -> "ThermalField":
-        """The field of a scenario file (a convenience: reads and validates the file with ``load_scenario``)."""
-        return cls.of(load_scenario(path))
 
     # --- geometry ------------------------------------------------------------------------------------
     def centre(self, thermal_id: str, z) -> np.ndarray:
@@ -163,7 +156,7 @@ class ThermalField:
                 w[mine] = self._one(t, r[mine], z[mine])
         return w - self.sink_mps
 
-    def _one(self, t: Thermal, r: np.ndarray, z: np.ndarray) -> np.ndarray:
+    def _one(self, t, r: np.ndarray, z: np.ndarray) -> np.ndarray:
         if t.model == "gaussian":
             return gaussian_profile(r, z, t.strength_mps, t.size_m, t.top_m)
         w, w_c, _, r2, _ = allen_profile(r, z, t.strength_mps, t.size_m)

@@ -11,6 +11,7 @@ import bisect
 
 import numpy as np
 
+from planner.conversions import height_of_range
 from planner.flight_mechanics import G
 from planner.glide import GlidePolar
 from planner.ph.quintic import PHQuintic
@@ -23,7 +24,7 @@ def start_height_m(scenario: Scenario, glider: Glider) -> float:
     glide ratio, on top of the reserve."""
     if glider.altitude_m is not None:
         return glider.altitude_m
-    return scenario.planner.reserve_m + glider.energy_m / scenario.planner.glide_ratio
+    return height_of_range(glider.energy_m, scenario.planner.reserve_m, scenario.planner.glide_ratio)
 
 
 def planned_gain(scenario: Scenario, thermal_id: str) -> float:

@@ -23,17 +23,17 @@ same model the flight flies through) — and from the aircraft's measured polar 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from planner.air import ThermalField
 from planner.aircraft import centring_bank_deg, circling_bank_deg, load_polar
-from planner.energy import planned_gain, start_height_m
+from planner.energy import PlanEnergyModel, planned_gain, start_height_m
 from planner.flight_mechanics import G, kappa_max, thermalling_radius
 from planner.glide import GlidePolar
 from planner.ph.quintic import PHQuintic
-from planner.routes import GliderRoute
+from planner.routes import GliderRoute, LegPrediction, RoutePrediction, ThermalPrediction
 from planner.scenario import Glider, Scenario, Thermal
 
 ARRIVAL_RADIUS_M = 30.0          # a glider has reached its goal within this distance of it
@@ -44,49 +44,6 @@ CLIMB_STEP_M = 2.0               # and a climb over height steps of this size
 CAPTURE_TURN_DEG = 60.0
 #: a route's thermal waypoint farther than this from the column at the height the route meets it gets no climb
 MISPLACED_M = 50.0
-
-
-@dataclass(frozen=True)
-class LegPrediction:
-    airspeed_mps: float
-    time_s: float
-    start_height_m: float
-    end_height_m: float
-    lowest_height_m: float
-    lift_m: float                # height the air's updraft gave on the way (already in end_height_m)
-
-    @property
-    def height_loss_m(self) -> float:
-        return self.start_height_m - self.end_height_m
-
-
-@dataclass(frozen=True)
-class ThermalPrediction:
-    id: str
-    entry_height_m: float
-    climb_mps: float             # mean achievable climb over the gain (0 when none)
-    gain_m: float
-    time_s: float
-    exit_at: tuple[float, float]  # the drifted centre at the exit height: where the next leg starts
-
-    @property
-    def exit_height_m(self) -> float:
-        return self.entry_height_m + self.gain_m
-
-
-@dataclass(frozen=True)
-class RoutePrediction:
-    start_height_m: float
-    legs: tuple[LegPrediction, ...]
-    thermals: tuple[ThermalPrediction, ...]
-    arrival_height_m: float      # at ARRIVAL_RADIUS_M from the goal
-    lowest_height_m: float       # over the whole route, the arrival included
-    time_s: float                # cruise and circling
-    #: (s, height) along the route, a climb a step at its s; not stored in plan.json (``height_profile``)
-    profile: tuple[np.ndarray, np.ndarray] | None = field(default=None, compare=False, repr=False)
-
-    def thermal(self, thermal_id: str) -> ThermalPrediction:
-        return next(t for t in self.thermals if t.id == thermal_id)
 
 
 @dataclass(frozen=True)
@@ -284,8 +241,6 @@ def _height_on_arrival(track: Track, heights: np.ndarray, start_height: float, g
 def height_profile(scenario: Scenario, route: GliderRoute) -> tuple[np.ndarray, np.ndarray]:
     """(s, predicted height) along a route under the plan's own energy model: the physical model's profile, or
     the thesis's straight glide at the planned glide ratio with each planned gain credited at its thermal."""
-    from planner.energy import PlanEnergyModel
-
     glider = scenario.glider(route.id)
     if scenario.planner.energy_model == "physical":
         prediction = route.prediction if route.prediction is not None and route.prediction.profile is not None \
@@ -299,8 +254,6 @@ def height_profile(scenario: Scenario, route: GliderRoute) -> tuple[np.ndarray, 
 
 def predicted_arrival_height(scenario: Scenario, route: GliderRoute) -> float:
     """The plan's predicted height on arrival: the physical model's, or start less the thesis's predicted loss."""
-    from planner.energy import PlanEnergyModel
-
     if route.prediction is not None:
         return route.prediction.arrival_height_m
     return start_height_m(scenario, scenario.glider(route.id)) - PlanEnergyModel(scenario, route).predicted_loss

@@ -3,17 +3,18 @@
 A glider's route is a chain of legs, each a PH quintic from one point of its sequence to the next (the start,
 then its waypoints, then ``goal``). Arc length along the whole route, s, is how every later stage (the flight's
 progress, the energy models, the recordings) locates a point on it.
+
+A route planned under the physical model carries its prediction (``RoutePrediction``: the heights leg by leg and
+thermal by thermal, which ``planner.prediction`` computes and plan.json stores).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
+
+import numpy as np
 
 from planner.ph.quintic import PHQuintic
-
-if TYPE_CHECKING:
-    from planner.prediction import RoutePrediction
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,49 @@ class Leg:
     @property
     def feasible(self) -> bool:
         return not self.violations
+
+
+@dataclass(frozen=True)
+class LegPrediction:
+    airspeed_mps: float
+    time_s: float
+    start_height_m: float
+    end_height_m: float
+    lowest_height_m: float
+    lift_m: float                # height the air's updraft gave on the way (already in end_height_m)
+
+    @property
+    def height_loss_m(self) -> float:
+        return self.start_height_m - self.end_height_m
+
+
+@dataclass(frozen=True)
+class ThermalPrediction:
+    id: str
+    entry_height_m: float
+    climb_mps: float             # mean achievable climb over the gain (0 when none)
+    gain_m: float
+    time_s: float
+    exit_at: tuple[float, float]  # the drifted centre at the exit height: where the next leg starts
+
+    @property
+    def exit_height_m(self) -> float:
+        return self.entry_height_m + self.gain_m
+
+
+@dataclass(frozen=True)
+class RoutePrediction:
+    start_height_m: float
+    legs: tuple[LegPrediction, ...]
+    thermals: tuple[ThermalPrediction, ...]
+    arrival_height_m: float      # at ARRIVAL_RADIUS_M from the goal
+    lowest_height_m: float       # over the whole route, the arrival included
+    time_s: float                # cruise and circling
+    #: (s, height) along the route, a climb a step at its s; not stored in plan.json (``height_profile``)
+    profile: tuple[np.ndarray, np.ndarray] | None = field(default=None, compare=False, repr=False)
+
+    def thermal(self, thermal_id: str) -> ThermalPrediction:
+        return next(t for t in self.thermals if t.id == thermal_id)
 
 
 @dataclass(frozen=True)

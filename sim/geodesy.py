@@ -84,3 +84,8 @@ class LocalFrame:
         y1, y2, y3, y4, y5, y6, y7, y8, y9 = self._coefficients[1]
         return (x1 * a + x2 * b + x3 * aa + x4 * ab + x5 * bb + (x6 * aa + x7 * ab + x8 * bb) * a + x9 * bb * b,
                 y1 * a + y2 * b + y3 * aa + y4 * ab + y5 * bb + (y6 * aa + y7 * ab + y8 * bb) * a + y9 * bb * b)
+
+
+def scenario_frame(scenario) -> LocalFrame:
+    """The local frame of a scenario: around its ``origin`` (lat, lon), else around DEFAULT_ORIGIN."""
+    return LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))

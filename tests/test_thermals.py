@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planner.air import ThermalField, allen_profile
-from planner.scenario import ScenarioError, Thermal, wind_vector
+from planner.scenario import ScenarioError, Thermal, load_scenario, wind_vector
 from soar.cli import main
 
 ZI = 1200.0
@@ -120,7 +120,7 @@ def write(tmp_path, extra):
 
 
 def test_field_from_scenario(tmp_path):
-    field = ThermalField.from_scenario(write(tmp_path, 'model = "allen"\nw_star_mps = 2.5\nzi_m = 1500.0'))
+    field = ThermalField.of(load_scenario(write(tmp_path, 'model = "allen"\nw_star_mps = 2.5\nzi_m = 1500.0')))
     assert field.wind == pytest.approx([3.0, 0.0])        # from the west: blows east
     assert field.sink_mps == 0.1
     assert field.thermals[0].strength_mps == 2.5 and field.thermals[0].size_m == 1500.0
@@ -139,7 +139,7 @@ def test_field_from_scenario(tmp_path):
 def test_bad_physical_values_are_named(tmp_path, capsys, extra, field_name):
     path = write(tmp_path, extra)
     with pytest.raises(ScenarioError, match=field_name.replace("[", r"\[").replace("]", r"\]")):
-        ThermalField.from_scenario(path)
+        ThermalField.of(load_scenario(path))
     assert main(["field", str(path), "--alt", "300", "--png", str(tmp_path / "f.png")]) == 2
     assert field_name in capsys.readouterr().err
 
