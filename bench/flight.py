@@ -40,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 
 import sim.flight  # noqa: E402
 from planner.air import ThermalField  # noqa: E402
+from sim.autopilot import Autopilot  # noqa: E402
 from sim.flight import FlightConfig, Pilot, fly_plan, start_pilots  # noqa: E402
 from sim.geodesy import LocalFrame  # noqa: E402
 from sim.jsbsim_io import Airframe, InitialState  # noqa: E402
@@ -64,7 +65,7 @@ PARTS = [
     ("sensors", [(Sensors, "read")]),
     ("geodesy (latitude and longitude to the local frame)", [(LocalFrame, "to_local")]),
     ("path and updraft written into JSBSim", [(Airframe, "follow"), (Airframe, "set_updraft"), (Airframe, "set_air")]),
-    ("thermalling (circling, EKF, its path)", [(Pilot, "_thermal_guidance")]),
+    ("thermalling (circling, EKF, its path)", [(Autopilot, "_thermal_guidance")]),
     ("recorders (MCAP + Rerun)", [(McapRecorder, "record"), (McapRecorder, "event"), (McapRecorder, "close"),
                                   (RerunRecorder, "record"), (RerunRecorder, "event"), (RerunRecorder, "close")]),
 ]

@@ -59,7 +59,7 @@ if what in ("bare", "engaged"):
     if what == "engaged":                       # the guidance law and the inner loops, on a gentle curve
         params = load_params(scenario.aircraft)
         airframe.engage(params.inner, trim.elevator, airframe.state().pitch_rad, params.guidance)
-        airframe.follow(PathAhead(1.0 + 0j, 0.002, 2.0, 0j, 0j, math.radians(30.0)), 12.0)
+        airframe.follow(PathAhead(1.0 + 0j, 0.002, 2.0, 0j, math.radians(30.0)), 12.0)
     for _ in range({bare_steps} if work else 0):
         airframe.fdm.run()
     print("steps", {bare_steps})

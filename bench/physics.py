@@ -43,7 +43,7 @@ def steps_per_second(with_loops: bool, with_field: bool, with_guidance: bool = F
                         params.guidance if with_guidance else None)
         airframe.command(0.0, 12.0)
     if with_guidance:
-        airframe.follow(PathAhead(1.0 + 0j, 0.0, 2.0, 0j, 0j, math.radians(30.0)), 12.0)
+        airframe.follow(PathAhead(1.0 + 0j, 0.0, 2.0, 0j, math.radians(30.0)), 12.0)
     air = field()
     dt = airframe.dt
     started = time.perf_counter()

@@ -16,7 +16,11 @@ limit. Circles (thermalling) use the same law.
 from __future__ import annotations
 
 import cmath
+import math
 from typing import NamedTuple
+
+from planner.flight_mechanics import G
+from sim.params import GuidanceGains
 
 
 class PathAhead(NamedTuple):
@@ -26,7 +30,6 @@ class PathAhead(NamedTuple):
     tangent: complex            # unit tangent
     curvature: float            # 1/m, positive left
     cross_track: float          # m, positive: the aircraft is left of the path
-    velocity_error: complex     # the GPS velocity less the true one (held until the next fix), m/s
     drift: complex              # the path's own motion (a drifting thermal's centre; 0 on a route), m/s
     bank_limit_rad: float
 
@@ -43,3 +46,22 @@ def circle_geometry(position: complex, centre: complex, radius: float) -> tuple[
         offset, distance = complex(radius, 0.0), radius
     tangent = 1j * offset / distance
     return tangent, 1.0 / radius, radius - distance
+
+
+def lateral_bank(gains: GuidanceGains, ground_velocity: complex, tangent: complex, curvature: float,
+                 cross_track: float, bank_limit_rad: float) -> float:
+    """The guidance law in Python: the bank command (rad, positive right) to follow a path given at its nearest
+    point by its unit tangent, curvature and signed cross-track error (positive: aircraft left of the path), for
+    a ground velocity relative to the path's own motion. JSBSim runs the same law in
+    ``aircraft/systems/path-following.xml``; the point-mass airframe (``sim.point_mass``) runs this one, and the
+    tests hold the two together."""
+    speed = abs(ground_velocity)
+    if speed < 1e-6:
+        return 0.0
+    denominator = 1.0 - curvature * cross_track
+    feed_forward = speed ** 2 * curvature / denominator if denominator > 0.2 else speed ** 2 * curvature / 0.2
+    chi_d = cmath.phase(tangent) - math.atan(cross_track / gains.approach_distance_m)
+    course_error = (chi_d - cmath.phase(ground_velocity) + math.pi) % (2 * math.pi) - math.pi
+    lateral = feed_forward + gains.course_gain_per_s * speed * course_error
+    bank = -math.atan(lateral / G)
+    return min(max(bank, -bank_limit_rad), bank_limit_rad)

@@ -190,13 +190,15 @@ class Airframe:
         bank.set_double_value(bank_rad)
         airspeed.set_double_value(airspeed_mps)
 
-    def follow(self, path: PathAhead, airspeed_mps: float) -> None:
+    def follow(self, path: PathAhead, airspeed_mps: float, velocity_error: complex = 0j) -> None:
         """Follow ``path`` (JSBSim's guidance law, engaged by ``engage``) at this true airspeed until the next
         call: its geometry as seen now, with what the law needs of it worked out once here (the tangent's
-        components, the course's turn per metre flown along it), and the displacement since now zeroed."""
+        components, the course's turn per metre flown along it), and the displacement since now zeroed. The law
+        flies on JSBSim's own velocity plus ``velocity_error`` (the GPS's, measured less true, held until the
+        next fix), so that it steers on what the sensors measure."""
         values = (path.course_rad, path.tangent.real, path.tangent.imag, path.curvature,
                   path.curvature / max(1.0 - path.curvature * path.cross_track, 0.2), path.cross_track,
-                  path.velocity_error.real, path.velocity_error.imag, path.drift.real, path.drift.imag,
+                  velocity_error.real, velocity_error.imag, path.drift.real, path.drift.imag,
                   path.bank_limit_rad, 0.0, 0.0)
         for write, value in zip(self._path_writers, values):        # bound writers: no lookup per value
             write(value)

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Protocol
 
 from planner.air import column_centre, column_foot
 from planner.plans import Plan
@@ -151,6 +152,36 @@ def compass_deg(velocity: complex) -> float:
     return (90.0 - math.degrees(math.atan2(velocity.imag, velocity.real))) % 360.0
 
 
+class TeamMember(Protocol):
+    """What the replanner needs of a glider in flight (``sim.flight.Pilot`` is one): whether it flies and can take
+    a route now, what it observed and where it believes it is, what it has done and still holds, and the means to
+    give it a new route and to log what was decided for it."""
+
+    id: str
+    flying: bool
+    gliding: bool
+
+    def take_observations(self) -> list[Observation]: ...
+
+    def take_short_climbs(self) -> list: ...
+
+    def now(self) -> GliderNow: ...
+
+    def passed_points(self) -> set[str]: ...
+
+    def remaining_points(self) -> set[str]: ...
+
+    def climbed_thermals(self) -> set[str]: ...
+
+    def remaining_sequence(self) -> tuple[str, ...]: ...
+
+    def predicted_arrival_m(self) -> float | None: ...
+
+    def follow(self, route, known: Scenario, version: int, t: float) -> None: ...
+
+    def event(self, event: dict) -> None: ...
+
+
 @dataclass
 class Replan:
     """One replan, as summary.json lists it (one entry per glider whose plan it changed)."""
@@ -191,7 +222,7 @@ class Replanner:
     def knows_lift_near(self, glider: str, at: complex, height_m: float, wind: complex, t: float) -> bool:
         return self.maps[glider].knows_lift_near(at, height_m, wind, t, self.default_gain_m)
 
-    def poll(self, pilots: list, t: float) -> None:
+    def poll(self, pilots: list[TeamMember], t: float) -> None:
         """Take what the pilots observed, collect the triggers, and replan if any fired for a gliding glider."""
         flying = [p for p in pilots if p.flying]
         for p in flying:
@@ -209,7 +240,7 @@ class Replanner:
         if ready:
             self._replan(flying, ready, t)
 
-    def _observe(self, pilot, observation: Observation, flying: list) -> None:
+    def _observe(self, pilot: TeamMember, observation: Observation, flying: list[TeamMember]) -> None:
         changed = self.maps[pilot.id].observe(observation)
         if changed and self.share:
             what = ("not found" if not observation.found else "lift met" if observation.new else "found")
@@ -221,7 +252,7 @@ class Replanner:
         if glider not in self.landing:
             self.pending.setdefault(glider, []).append(reason)
 
-    def _replan(self, flying: list, ready: list, t: float) -> None:
+    def _replan(self, flying: list[TeamMember], ready: list[TeamMember], t: float) -> None:
         """Joint (sharing: every gliding glider, the shared map) or alone (each triggered glider, its own map)."""
         if self.share:
             gliding = [p for p in flying if p.gliding and p.id not in self.landing]
@@ -230,7 +261,7 @@ class Replanner:
             for p in ready:
                 self._plan_for([p], [q for q in flying if q is not p], t, self.maps[p.id])
 
-    def _plan_for(self, pilots: list, others: list, t: float, thermal_map: ThermalMap) -> None:
+    def _plan_for(self, pilots: list[TeamMember], others: list[TeamMember], t: float, thermal_map: ThermalMap) -> None:
         """Plan ``pilots`` jointly; when no joint plan exists, each glider that cannot reach its goal even alone,
         with no interest point, is given its best landing (:meth:`_land`) and the rest are planned again."""
         climbed = set().union(*(q.climbed_thermals() for q in pilots + others))
@@ -264,7 +295,7 @@ class Replanner:
         attempt = self._solve(states, points, thermals)
         return replace(attempt, latency_s=attempt.latency_s + safe.latency_s)
 
-    def _open_points(self, pilots: list, others: list) -> set[str]:
+    def _open_points(self, pilots: list[TeamMember], others: list[TeamMember]) -> set[str]:
         """The interest points nobody has passed and no other glider still holds on its route."""
         passed = set().union(*(p.passed_points() for p in pilots + others))
         held = set().union(*(q.remaining_points() for q in others))
@@ -287,7 +318,7 @@ class Replanner:
             plan, why = None, "no routes"
         return Attempt(plan, problem, why, time.perf_counter() - started)
 
-    def _land(self, pilot, thermals: tuple[Thermal, ...], t: float, trigger: str, why: str) -> None:
+    def _land(self, pilot: TeamMember, thermals: tuple[Thermal, ...], t: float, trigger: str, why: str) -> None:
         """Tell a glider no plan brings it home above the reserve, and send it to its best landing: the goal below
         the reserve if a route (thermals believed included) reaches it above the ground, else the point of its
         plan nearest the goal that it can reach (it flies on along the plan, its interest points with it). It is
@@ -301,7 +332,7 @@ class Replanner:
         if attempt.plan is not None:
             self._adopt(attempt, [pilot], t, trigger, landing)
 
-    def _adopt(self, attempt: Attempt, pilots: list, t: float, trigger: str, landing: str | None = None) -> None:
+    def _adopt(self, attempt: Attempt, pilots: list[TeamMember], t: float, trigger: str, landing: str | None = None) -> None:
         """Fly the new plan: a plan version, and a log entry and an event per glider."""
         self.versions.append(attempt.plan)
         version = len(self.versions) - 1
@@ -327,7 +358,7 @@ class Attempt:
     latency_s: float
 
 
-def _states(pilots: list) -> list[GliderNow]:
+def _states(pilots: list[TeamMember]) -> list[GliderNow]:
     return [p.now() for p in pilots]
 
 

@@ -8,14 +8,11 @@ Signs (JSBSim): +elevator = nose down, +aileron = roll right, -rudder opposes +s
 """
 from __future__ import annotations
 
-import cmath
-import math
 from dataclasses import dataclass
 from math import isfinite
 
-from planner.flight_mechanics import G
 from sim.jsbsim_io import State
-from sim.params import GuidanceGains, InnerGains
+from sim.params import InnerGains
 
 
 @dataclass
@@ -68,21 +65,3 @@ def _clip(value: float) -> float:
         return 0.0
     value = -1.0 if -1.0 > value else value
     return 1.0 if 1.0 < value else value
-
-
-def lateral_bank(gains: GuidanceGains, ground_velocity: complex, tangent: complex, curvature: float,
-                 cross_track: float, bank_limit_rad: float) -> float:
-    """The guidance law (sim/guidance.py) as it was written in Python (sim/guidance.py up to 8cd1053), the
-    reference of aircraft/systems/path-following.xml: bank command (rad, positive right) to follow a path given at
-    the nearest point by its unit tangent, curvature and the signed cross-track error (positive: aircraft left of
-    the path)."""
-    speed = abs(ground_velocity)
-    if speed < 1e-6:
-        return 0.0
-    denominator = 1.0 - curvature * cross_track
-    feed_forward = speed ** 2 * curvature / denominator if denominator > 0.2 else speed ** 2 * curvature / 0.2
-    chi_d = cmath.phase(tangent) - math.atan(cross_track / gains.approach_distance_m)
-    course_error = (chi_d - cmath.phase(ground_velocity) + math.pi) % (2 * math.pi) - math.pi
-    lateral = feed_forward + gains.course_gain_per_s * speed * course_error
-    bank = -math.atan(lateral / G)
-    return min(max(bank, -bank_limit_rad), bank_limit_rad)

@@ -1,5 +1,5 @@
 """The guidance law JSBSim runs at every step (aircraft/systems/path-following.xml) on real JSBSim flights of both
-our aircraft: its bank command is the Python law it replaced (tests/reference_loops.lateral_bank) at the geometry
+our aircraft: its bank command is the Python law (sim.guidance.lateral_bank, which the point-mass airframe flies) at the geometry
 it works out, and the geometry it carries on between navigation ticks is the path's true geometry seen from where
 the aircraft has flown meanwhile.
 """
@@ -12,12 +12,12 @@ import random
 import pytest
 
 from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
-from sim.guidance import PathAhead, circle_geometry
+from sim.guidance import PathAhead, circle_geometry, lateral_bank
 from sim.jsbsim_io import Airframe, InitialState
 from sim.params import load_params
 from sim.trim import trim_glider
-from tests.reference_loops import lateral_bank
 
+pytestmark = pytest.mark.flight
 AIRCRAFT = [("coopsoar-uav", 12.0), ("sgs126", 19.0)]
 
 
@@ -43,7 +43,7 @@ def test_the_bank_command_is_the_python_law_at_the_geometry_carried_on(aircraft,
         curvature = rng.choice([0.0, rng.uniform(-0.04, 0.04)])
         cross, limit = rng.uniform(-30.0, 30.0), math.radians(rng.choice([30.0, 45.0]))
         error, drift = complex(rng.gauss(0, 0.1), rng.gauss(0, 0.1)), complex(rng.gauss(0, 1), rng.gauss(0, 1))
-        airframe.follow(PathAhead(tangent, curvature, cross, error, drift, limit), speed)
+        airframe.follow(PathAhead(tangent, curvature, cross, drift, limit), speed, error)
         airframe.run()
         velocity = airframe.state().ground_velocity + error - drift
         moved = tangent.conjugate() * velocity * airframe.dt          # (along, to the left) of the tangent
@@ -72,7 +72,7 @@ def test_the_geometry_carried_on_over_a_tick_is_the_paths_own(aircraft, speed, r
     tangent, cross = 1.0 + 0j, -6.0                                   # the path runs east, 6 m north of us
     point = start - 1j * cross
     curvature = 0.0 if math.isinf(radius) else 1.0 / radius
-    airframe.follow(PathAhead(tangent, curvature, cross, 0j, 0j, math.radians(30.0)), speed)
+    airframe.follow(PathAhead(tangent, curvature, cross, 0j, math.radians(30.0)), speed)
     for _ in range(12):
         airframe.run()
         here = position()
