@@ -16,7 +16,9 @@ from hypothesis import strategies as st
 
 from planner.air import ThermalField, point_updraft
 from planner.aircraft import AircraftError, autopilot_parameter, params_file
-from planner.scenario import Thermal, wind_vector
+from planner.conversions import compass_deg, compass_to_complex, height_of_range, range_of_height
+from planner.scenario import Scenario, Thermal, wind_vector
+from sim.geodesy import DEFAULT_ORIGIN, scenario_frame
 from sim.params import JSBSIM_SECTIONS, SECTIONS, load_params
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -95,3 +97,29 @@ def test_the_planners_reader_does_not_fall_back_silently(tmp_path, monkeypatch):
     (folder / "params.toml").write_text("[thermal]\nsettle_s = 20.0\n")
     with pytest.raises(AircraftError, match=r"thermal.bank_deg = None must be a finite number"):
         autopilot_parameter("lacking", "thermal", "bank_deg")
+
+
+@given(st.floats(-720.0, 720.0), st.floats(0.1, 30.0))
+def test_compass_degrees_and_the_local_frame_convert_both_ways(heading_deg, speed_mps):
+    """North is +y, east is +x, headings turn clockwise; a wind *from* a heading blows along its opposite."""
+    direction = compass_to_complex(heading_deg)
+    assert abs(direction) == pytest.approx(1.0)
+    assert 0.0 <= compass_deg(direction) < 360.0
+    assert compass_to_complex(compass_deg(direction)) == pytest.approx(direction, abs=1e-12)
+    east, north = wind_vector(heading_deg, speed_mps)
+    assert complex(east, north) == pytest.approx(-speed_mps * direction, abs=1e-9)
+    assert compass_to_complex(0.0) == pytest.approx(1j) and compass_to_complex(90.0) == pytest.approx(1.0)
+
+
+@given(st.floats(0.0, 6000.0), st.floats(0.0, 500.0), st.floats(1.0, 80.0))
+def test_height_and_range_convert_both_ways(height_m, reserve_m, glide_ratio):
+    range_m = range_of_height(height_m, reserve_m, glide_ratio)
+    assert (range_m >= 0) == (height_m >= reserve_m)
+    assert height_of_range(range_m, reserve_m, glide_ratio) == pytest.approx(height_m, abs=1e-9)
+
+
+def test_a_scenarios_local_frame_is_around_its_origin_else_the_default():
+    here = Scenario("s", (), (), (), origin=(47.0, 8.0))
+    assert scenario_frame(here).to_geodetic(0.0, 0.0)[:2] == pytest.approx((47.0, 8.0))
+    assert (scenario_frame(Scenario("s", (), (), ())).lat0, scenario_frame(Scenario("s", (), (), ())).lon0) == \
+        DEFAULT_ORIGIN
