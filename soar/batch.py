@@ -34,8 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.planning import InfeasibleScenario
-from planner.scenario import ENERGY_MODELS, NAME_PATTERN, NAME_RULE, THERMAL_DEFAULTS, ScenarioError, Table
+from planner import ENERGY_MODELS, NAME_PATTERN, NAME_RULE, THERMAL_DEFAULTS, InfeasibleScenario, ScenarioError, Table
 from sim.params import AircraftError, aircraft_dir, check_flyable
 from soar.formats.cup import load_scenario, resolve_names
 from soar.summary import percent_error
