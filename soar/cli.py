@@ -73,8 +73,8 @@ def _import_top(args: argparse.Namespace) -> int:
     from planner.top import TopFormatError, read_top, scenario_document
 
     try:
-        document = scenario_document(read_top(args.file), args.scale)
-    except (OSError, TopFormatError) as exc:
+        document = scenario_document(read_top(args.file), args.scale, args.file)
+    except (OSError, UnicodeDecodeError, TopFormatError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
@@ -196,7 +196,12 @@ def _field(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     field = ThermalField.of(scenario)
-    print(f"wrote {draw_field(scenario, field, args.alt, args.png)}")
+    png = Path(args.png)
+    if png.is_dir():                      # a folder: the picture goes into it
+        png = png / f"field-{scenario.name}-{args.alt:g}m.png"
+    elif not png.suffix:                  # the name matplotlib would give it
+        png = png.with_name(png.name + ".png")
+    print(f"wrote {draw_field(scenario, field, args.alt, png)}")
     return 0
 
 

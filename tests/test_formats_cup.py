@@ -91,7 +91,7 @@ def test_duplicate_names_and_missing_names_are_one_line_errors(tmp_path):
 def test_unreadable_file_is_a_cup_error(tmp_path):
     bad = tmp_path / "bad.cup"
     bad.write_text('name,code,country,lat,lon,elev,style,rwdir,rwlen,freq,desc\r\n"A","A",,9999.999X,1,0m,1,,,,\r\n')
-    with pytest.raises(CupError, match="bad.cup: cannot read"):
+    with pytest.raises(CupError, match="bad.cup:2: cannot read the CUP file: Reading latitude failed"):
         read_cup(bad)
     with pytest.raises(CupError, match="cannot read"):
         read_cup(tmp_path / "missing.cup")
@@ -197,3 +197,21 @@ def test_a_name_missing_from_the_cup_file_is_one_line_and_exit_2(tmp_path, capsy
     assert main(["plan", str(tmp_path / "named.toml"), "-o", str(tmp_path / "plan.json")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Nowhere" in err[0]
+
+
+HEADER = "name,code,country,lat,lon,elev,style,rwdir,rwlen,freq,desc\r\n"
+
+
+@pytest.mark.parametrize("row, words", [
+    ('"A","A",,3637.200N,11601.200W,0m,1,,,,\r\n"B","B",,9999.999X,11601.200W,0m,1,,,,\r\n', "latitude"),
+    ('"A","A",,3637.200N,11601.200W,0m,1,,,,\r\n"B","B",,3675.000N,11601.200W,0m,1,,,,\r\n', "minutes"),
+    ('"A","A",,3637.200N,11601.200W,0m,1,,,,\r\n"B","B",,3637.200N,11675.000W,0m,1,,,,\r\n', "minutes"),
+])
+def test_cup_errors_name_the_file_and_the_line(tmp_path, row, words):
+    """Line 3 (after the header and A) is the bad one: 'Reading latitude failed' alone named neither."""
+    bad = tmp_path / "bad.cup"
+    bad.write_text(HEADER + row)
+    with pytest.raises(CupError) as caught:
+        read_cup(bad)
+    message = str(caught.value)
+    assert f"{bad}:3:" in message and words in message and len(message.splitlines()) == 1

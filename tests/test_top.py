@@ -39,3 +39,48 @@ def test_import_top_writes_a_scenario_of_the_benchmark(tmp_path):
     scenario = load_scenario(out)
     assert len(scenario.gliders) == 2 and len(scenario.interest_points) == 19
     assert read_best_known(DATA / "chao-best-known.txt")["p2.2.k"] == 275.0
+
+
+# --- what import-top refuses: nothing it writes is refused by the scenario reader ----------------------------
+def top_file(tmp_path: Path, tmax: str = "12.5", points: str = "0 0 0\n1 2 10\n3 1 5\n5 0 0\n") -> Path:
+    path = tmp_path / "bad.txt"
+    path.write_text(f"n {len(points.splitlines())}\nm 2\ntmax {tmax}\n{points}")
+    return path
+
+
+@pytest.mark.parametrize("tmax, points, line, words", [
+    ("nan", None, 3, "tmax"),
+    ("-100", None, 3, "tmax"),
+    ("inf", None, 3, "tmax"),
+    (None, "0 0 0\n1 2 -10\n3 1 5\n5 0 0\n", 5, "negative score"),
+    (None, "0 0 0\n1 2 nan\n3 1 5\n5 0 0\n", 5, "finite"),
+    (None, "0 0 0\n1 2 10\n1 2 5\n5 0 0\n", 6, "same point as line 5"),
+    (None, "0 0 0\n1 2 10\n3 1 5\n0 0 0\n", 7, "same point as line 4"),
+    (None, "0 0 0\n1 2 10\n30000 1 5\n5 0 0\n", 6, "--scale"),
+    ("1e6", None, 3, "--scale"),
+])
+def test_import_top_refuses_what_the_reader_would(tmp_path, capsys, tmax, points, line, words):
+    path = top_file(tmp_path, tmax or "12.5", points or "0 0 0\n1 2 10\n3 1 5\n5 0 0\n")
+    out = tmp_path / "s.toml"
+    assert main(["import-top", str(path), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"{path}:{line}:" in err and words in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("scale", ["nan", "-1", "0", "inf"])
+def test_import_top_scale_must_be_a_positive_number(tmp_path, capsys, scale):
+    out = tmp_path / "s.toml"
+    try:
+        code = main(["import-top", str(top_file(tmp_path)), "-o", str(out), "--scale", scale])
+    except SystemExit as refused:                   # argparse's own check
+        code = refused.code
+    assert code == 2 and not out.exists()
+    assert scale in capsys.readouterr().err
+
+
+def test_import_top_output_is_read_back(tmp_path):
+    out = tmp_path / "s.toml"
+    assert main(["import-top", str(top_file(tmp_path)), "-o", str(out)]) == 0
+    scenario = load_scenario(out)
+    assert [p.score for p in scenario.interest_points] == [10.0, 5.0]

@@ -11,6 +11,9 @@ import pytest
 import planner
 from planner.plans import read_plan, write_plan
 from planner.scenario import ScenarioError, load_scenario
+from soar.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
 
 GOOD = (Path(__file__).parent / "test_scenario_errors.py").read_text().split('GOOD = """')[1].split('"""')[0]
 
@@ -29,6 +32,12 @@ def planned(tmp_path_factory) -> tuple[Path, dict]:
     scenario = load_scenario(write(folder, text))
     path = write_plan(planner.plan(scenario), folder / "plan.json")
     return folder / "s.toml", json.loads(path.read_text())
+
+
+def one_line_error(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    return err
 
 
 def refused(tmp_path: Path, scenario: Path, document: dict | str) -> str:
@@ -73,3 +82,26 @@ def test_control_points_alone_are_read(tmp_path, planned):
     path = tmp_path / "points.json"
     path.write_text(json.dumps(document))
     assert read_plan(path, load_scenario(scenario)).routes is not None
+
+
+# --- the tools' arguments: what they would write wrongly is refused ----------------------------------------
+@pytest.mark.parametrize("argv", [["polar", "coopsoar-uav", "--bank-limit", "nan"],
+                                  ["field", "runs/demo.toml", "--alt", "nan", "--png", "x.png"]])
+def test_non_finite_tool_arguments_are_refused(tmp_path, monkeypatch, capsys, argv):
+    monkeypatch.chdir(tmp_path)
+    argv = [str(ROOT / a) if a.startswith("runs/") else a for a in argv]
+    with pytest.raises(SystemExit) as caught:
+        main(argv)
+    assert caught.value.code == 2 and "nan" in one_line_error(capsys)
+    assert not any(tmp_path.iterdir())
+
+
+def test_field_png_into_a_folder_writes_a_picture_there(tmp_path, capsys):
+    import matplotlib.image
+
+    folder = tmp_path / "o"
+    folder.mkdir()
+    assert main(["field", str(ROOT / "runs" / "demo.toml"), "--alt", "100", "--png", str(folder)]) == 0
+    written = Path(capsys.readouterr().out.split("wrote ", 1)[1].strip())
+    assert written.parent == folder and written.exists() and not (tmp_path / "o.png").exists()
+    assert matplotlib.image.imread(written).ndim == 3

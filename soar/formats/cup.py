@@ -44,17 +44,52 @@ def read_cup(path) -> dict[str, tuple[float, float, float]]:
     names it could not say which point it means.
     """
     path = Path(path)
+    lines = _LineCounter()
     try:
         with open(path, encoding="utf-8-sig", newline="") as fp:
-            waypoints = Reader().read(fp)["waypoints"]
-    except (OSError, ParserError, ValueError, IndexError) as error:
+            waypoints = _StrictReader().read(lines.of(fp))["waypoints"]
+    except OSError as error:
         raise CupError(f"{path}: cannot read the CUP file: {error}") from error
+    except (ParserError, ValueError, IndexError) as error:
+        raise CupError(f"{path}:{lines.number}: cannot read the CUP file: {error}") from error
     points: dict[str, tuple[float, float, float]] = {}
     for w in waypoints:
         if w["name"] in points:
             raise CupError(f"{path}: waypoint name {w['name']!r} appears more than once")
         points[w["name"]] = (w["latitude"], w["longitude"], _metres(w["elevation"]))
     return points
+
+
+class _LineCounter:
+    """The number of the last line the CSV reader took from a file (a CUP row is one line), for errors."""
+
+    def __init__(self):
+        self.number = 0
+
+    def of(self, fp):
+        for self.number, line in enumerate(fp, start=1):
+            yield line
+
+
+class _StrictReader(Reader):
+    """aerofiles' reader, refusing minutes of 60 or more (it reads 3675.000N as 37.25 degrees)."""
+
+    def decode_latitude(self, latitude):
+        value = super().decode_latitude(latitude)         # its own format check first
+        _check_minutes(latitude, 2, "latitude")
+        return value
+
+    def decode_longitude(self, longitude):
+        value = super().decode_longitude(longitude)         # its own format check first
+        _check_minutes(longitude, 3, "longitude")
+        return value
+
+
+def _check_minutes(text: str, degree_digits: int, what: str) -> None:
+    """``text`` has passed aerofiles' pattern (degrees, minutes with decimals, a hemisphere letter)."""
+    minutes = float(text.strip()[degree_digits:-1])
+    if not 0.0 <= minutes < 60.0:
+        raise ParserError(f"{what} {text.strip()!r}: minutes {minutes:g} must be below 60")
 
 
 def _metres(elevation: dict) -> float:
@@ -197,7 +232,7 @@ def resolve_names(doc: dict, path) -> dict:
     try:
         return resolve_document(doc, path, DEFAULT_ORIGIN)
     except CupError as exc:
-        from planner.scenario import ScenarioError
+        from planner import ScenarioError
 
         raise ScenarioError(path, "waypoints", str(exc).split(": ", 1)[-1], "cannot be resolved") from None
 
@@ -205,7 +240,7 @@ def resolve_names(doc: dict, path) -> dict:
 def load_scenario(path):
     """``planner.scenario.load_scenario`` with SeeYou waypoint names resolved through the scenario's CUP file:
     the loader every part of the application uses."""
-    from planner.scenario import load_scenario as load
+    from planner import load_scenario as load
 
     return load(path, preprocess=resolve_names)
 
@@ -215,7 +250,7 @@ def resolved_scenario_text(path) -> str | None:
     run folder describes itself without the CUP file), or None when it names no waypoints."""
     import tomli_w
 
-    from planner.scenario import read_document
+    from planner import read_document
 
     doc = read_document(path)
     resolved = resolve_names(doc, Path(path))
