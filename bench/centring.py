@@ -16,8 +16,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import planner  # noqa: E402
-from planner.air import ThermalField  # noqa: E402
-from planner.scenario import parse_scenario  # noqa: E402
+from planner import ThermalField, parse_scenario  # noqa: E402
 from sim.flight import fly_plan  # noqa: E402
 
 OFFSETS_M = (0.0, 30.0, 60.0, 90.0)

@@ -20,8 +20,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from planner import load_scenario  # noqa: E402
 from planner.epp import RouteProblem, compass_to_complex, kappa_max, optimise_route, plan_routes  # noqa: E402
-from planner.scenario import load_scenario  # noqa: E402
 from planner.vsp import plan_visits  # noqa: E402
 
 REPEATS = 3

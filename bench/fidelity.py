@@ -23,7 +23,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from planner.planning import InfeasibleScenario  # noqa: E402
+from planner import InfeasibleScenario  # noqa: E402
 from soar.mission import run_mission  # noqa: E402
 
 LAYOUTS = ("s1", "s2", "s3")

@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import sim.flight  # noqa: E402
-from planner.air import ThermalField  # noqa: E402
+from planner import ThermalField  # noqa: E402
 from sim.autopilot import Autopilot  # noqa: E402
 from sim.flight import FlightConfig, Pilot, fly_plan, start_pilots  # noqa: E402
 from sim.geodesy import LocalFrame  # noqa: E402

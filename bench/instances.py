@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.scenario import Glider, InterestPoint, Scenario, Thermal
+from planner import Glider, InterestPoint, Scenario, Thermal
 
 
 def random_mission(seed: int, n_gliders: int, n_ip: int, n_thermals: int) -> Scenario:

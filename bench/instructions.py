@@ -41,8 +41,7 @@ from pathlib import Path
 sys.path.insert(0, {root!r})
 sys.path.insert(0, {root!r} + "/bench")
 import planner
-from planner.air import ThermalField
-from planner.scenario import load_scenario
+from planner import ThermalField, load_scenario
 from sim.flight import FlightConfig, fly_plan
 from sim.guidance import PathAhead
 from sim.jsbsim_io import Airframe, InitialState

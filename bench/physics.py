@@ -15,8 +15,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from planner.air import ThermalField  # noqa: E402
-from planner.scenario import Thermal  # noqa: E402
+from planner import Thermal, ThermalField  # noqa: E402
 from sim.guidance import PathAhead  # noqa: E402
 from sim.jsbsim_io import Airframe, InitialState  # noqa: E402
 from sim.params import load_params  # noqa: E402

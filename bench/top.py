@@ -29,9 +29,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-from planner.top import TopInstance, read_best_known, read_top  # noqa: E402
-from planner.vsp import dp, lns  # noqa: E402
-from planner.vsp.problem import VspProblem  # noqa: E402
+from planner import TopInstance, read_best_known, read_top  # noqa: E402
+from planner.vsp import VspProblem, dp, lns  # noqa: E402
 
 DATA = ROOT.parent / "shared" / "data" / "top"
 UNIT = 1000          # integer distance units per TOP unit, for OR-Tools and PyVRP

@@ -18,8 +18,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from instances import random_mission  # noqa: E402
 
-from planner.vsp import SOLVERS  # noqa: E402
-from planner.vsp.problem import VspProblem  # noqa: E402
+from planner.vsp import SOLVERS, VspProblem  # noqa: E402
 
 SIZES = [(3, 3, 2), (4, 3, 2), (4, 4, 2), (5, 4, 2), (6, 4, 2), (4, 3, 3)]
 ORDER = ["exhaustive", "blgs", "blgs-lpa", "dp"]

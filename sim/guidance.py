@@ -19,7 +19,7 @@ import cmath
 import math
 from typing import NamedTuple
 
-from planner.flight_mechanics import G
+from planner import G
 from sim.params import GuidanceGains
 
 

@@ -17,7 +17,7 @@ from typing import NamedTuple
 os.environ.setdefault("JSBSIM_DEBUG", "0")      # before the import: no banner
 import jsbsim  # noqa: E402
 
-from planner.flight_mechanics import G  # noqa: E402
+from planner import G  # noqa: E402
 from sim.guidance import PathAhead  # noqa: E402
 from sim.params import AircraftError, GuidanceGains, InnerGains, aircraft_dir  # noqa: E402
 from sim.units import FPS, FT, FT2, LBF, SLUG_FT3, m_to_ft, mps_to_fps  # noqa: E402

@@ -17,7 +17,7 @@ import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from planner.aircraft import AircraftError, aircraft_folder
+from planner import AircraftError, aircraft_folder
 
 
 def parameter(unit: str, low: float, high: float, note: str):

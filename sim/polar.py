@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.flight_mechanics import DEFAULT_BANK_LIMIT_DEG
+from planner import DEFAULT_BANK_LIMIT_DEG
 from sim.jsbsim_io import Airframe, InitialState
 from sim.params import load_params
 from sim.trim import trim_glider

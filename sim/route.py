@@ -8,9 +8,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from planner import GliderRoute, PHQuintic
 from planner.ph import bernstein
-from planner.ph.quintic import PHQuintic
-from planner.routes import GliderRoute
 
 
 class Projection(NamedTuple):

@@ -25,8 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from planner.flight_mechanics import G
-from planner.glide import GlidePolar
+from planner import G, GlidePolar
 from sim.jsbsim_io import State
 from sim.params import SensorNoise
 

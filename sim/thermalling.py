@@ -21,7 +21,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from planner.flight_mechanics import thermalling_radius
+from planner import thermalling_radius
 from sim.centring import ThermalEKF, ThermalEstimate
 from sim.params import CentringGains, ThermalGains
 from sim.sensors import Reading

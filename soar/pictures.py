@@ -11,9 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from planner import GliderVisits, Plan, Scenario  # noqa: E402
 from planner.ph import bernstein  # noqa: E402
-from planner.plans import GliderVisits, Plan  # noqa: E402
-from planner.scenario import Scenario  # noqa: E402
 
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 

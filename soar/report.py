@@ -19,14 +19,18 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.air import ThermalField
-from planner.aircraft import load_polar
-from planner.energy import PlanEnergyModel, TurnAwareModel
+from planner import (
+    GliderRoute,
+    Plan,
+    PlanEnergyModel,
+    Scenario,
+    ThermalField,
+    TurnAwareModel,
+    height_profile,
+    load_polar,
+    read_plan,
+)
 from planner.ph import bernstein
-from planner.plans import Plan, read_plan
-from planner.prediction import height_profile
-from planner.routes import GliderRoute
-from planner.scenario import Scenario
 from sim.modes import Mode
 from sim.records import RECORD_FIELDS, cruise_steps, height_budget
 from soar import html as page_html

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.energy import PlanEnergyModel, start_height_m
+from planner import GliderRoute, Plan, PlanEnergyModel, Scenario, Thermal, start_height_m
 from planner.ph import bernstein
-from planner.plans import Plan
-from planner.routes import GliderRoute
-from planner.scenario import Scenario, Thermal
 from sim.records import HeldProgress
 
 CYLINDER_TOP_M = 2000.0          # thermals drawn up to their top, but no higher than this

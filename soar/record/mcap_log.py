@@ -21,7 +21,7 @@ from mcap.opcode import Opcode
 from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 
-from planner.plans import Plan, plan_json
+from planner import Plan, plan_json
 from sim.modes import Mode
 from sim.records import FlightRecord
 from soar.record import signals_deferred
