@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import json
+import math
+from pathlib import Path
 
 import numpy as np
 import pymap3d
@@ -89,6 +91,7 @@ def test_exported_missions_load_with_pymavlink_and_follow_the_route(plan, tmp_pa
         loader = mavwp.MAVWPLoader()
         n_loiters = sum(leg["to"] in thermals for leg in g["legs"])
         assert loader.load(str(wpl_path)) == 1 + n_points + n_loiters
+        assert len(qgc_text_mission(wpl_path)) == 1 + n_points + n_loiters
         items = [loader.wp(i) for i in range(loader.count())]
         assert items[0].frame == 0 and items[0].current == 1                      # home, AMSL
         assert all(w.frame == 3 for w in items[1:])
@@ -100,11 +103,32 @@ def test_exported_missions_load_with_pymavlink_and_follow_the_route(plan, tmp_pa
                                               *DEFAULT_ORIGIN, 0.0)
         vertices = np.asarray(east) + 1j * np.asarray(north)
         assert route_deviation(route_legs(g), vertices) <= tolerance            # after the file's rounding
-        check_altitudes(waypoints, loiters, g, scenario)
+        names = dict(line.split("\t") for line in wpl_path.with_name(f"{g['id']}.names.tsv").read_text().splitlines())
+        check_altitudes(waypoints, loiters, g, scenario, {int(seq): name for seq, name in names.items()})
         check_qgc_plan(json.loads(plan_path.read_text()), items)
 
 
-def check_altitudes(waypoints, loiters, g, scenario):
+def qgc_text_mission(path) -> list[list[str]]:
+    """QGroundControl's own text loader, strictly: ``MissionController::_loadTextMissionFile`` takes the first
+    line split on spaces as exactly ``QGC WPL 110`` (or 120), then reads lines until the end, each one a
+    ``MissionItem::load``: split on tabs into exactly 12 fields, else "The mission file is corrupted". Qt's
+    toInt/toDouble read a bad number as 0; here every field must be a number (seq, current, frame, command and
+    autocontinue whole), and seq counts from 0."""
+    lines = Path(path).read_text(encoding="utf-8").split("\n")
+    if lines[-1] == "":
+        lines = lines[:-1]                          # QTextStream is at its end after the last newline
+    assert lines[0].rstrip("\r").split(" ") in (["QGC", "WPL", "110"], ["QGC", "WPL", "120"]), lines[0]
+    items = []
+    for seq, line in enumerate(lines[1:]):
+        fields = line.rstrip("\r").split("\t")
+        assert len(fields) == 12, f"line {seq + 2}: {len(fields)} fields ({line!r}): QGC calls the file corrupted"
+        whole = [int(fields[k]) for k in (0, 1, 2, 3, 11)]
+        assert whole[0] == seq and all(math.isfinite(float(f)) for f in fields[4:11]), line
+        items.append(fields)
+    return items
+
+
+def check_altitudes(waypoints, loiters, g, scenario, names):
     """Start at the start height, the goal at the height the plan predicts there (its own energy model), each
     loiter a climb by the thermal's predicted gain above the waypoint it sits on."""
     glider = next(x for x in scenario.gliders if x.id == g["id"])
@@ -115,7 +139,7 @@ def check_altitudes(waypoints, loiters, g, scenario):
     assert waypoints[-1].z == pytest.approx(expected_goal, abs=0.5)
     for loiter in loiters:
         before = max((w for w in waypoints if w.seq < loiter.seq), key=lambda w: w.seq)
-        name = loiter.comment.split()[-1]
+        name = names[loiter.seq].split()[-1]
         assert loiter.z - before.z == pytest.approx(planned[name], abs=1e-3)
         assert (loiter.x, loiter.y) == (before.x, before.y)
     assert np.all(np.array([w.z for w in waypoints]) > scenario.planner.reserve_m)

@@ -126,7 +126,7 @@ def mission_items(route: SampledRoute, height_at: Callable[[float], float],
                   to_geodetic: Callable[[float, float, float], tuple[float, float, float]],
                   loiters: Sequence[Loiter] = (), names: dict[int, str] | None = None) -> list[MissionItem]:
     """Waypoints at every vertex (altitude ``height_at(s)`` above home), a loiter-to-altitude after each
-    thermal's vertex. ``names`` maps a leg to the name of the point it ends at, written as comments."""
+    thermal's vertex. ``names`` maps a leg to the name of the point it ends at, each item's ``comment``."""
     names = names or {}
     at_leg = {lo.leg: lo for lo in loiters}
     items = []
@@ -178,14 +178,25 @@ def _message(seq: int, item: MissionItem, current: int = 0):
 
 def write_wpl(path, items: Sequence[MissionItem], home: tuple[float, float, float]) -> Path:
     """Write a ``QGC WPL 110`` mission with pymavlink: item 0 is home (AMSL, as ArduPilot numbers it), then
-    the items; comments name the waypoints."""
+    the items. No comment lines: QGroundControl's text loader takes every line after the header as an item of
+    12 tab-separated fields and calls the file corrupted otherwise (the names go to ``write_names``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     loader = mavwp.MAVWPLoader()
-    loader.add(_message(0, MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, *home), current=1), comment="home")
+    loader.add(_message(0, MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, *home), current=1))
     for seq, item in enumerate(items, start=1):
-        loader.add(_message(seq, item), comment=item.comment)
+        loader.add(_message(seq, item))
     loader.save(str(path))
+    return path
+
+
+def write_names(path, items: Sequence[MissionItem]) -> Path:
+    """The names of a mission's items, ``seq<TAB>name`` per named item (seq as in the ``.waypoints`` file, home
+    0): the WPL format has no place for them."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rows = ["0\thome"] + [f"{seq}\t{item.comment}" for seq, item in enumerate(items, start=1) if item.comment]
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
     return path
 
 
@@ -233,7 +244,8 @@ def glider_mission(scenario, route, to_geodetic, tolerance_m: float = DEFAULT_TO
 
 def export_missions(document: dict, scenario, out_dir, to_geodetic, tolerance_m: float = DEFAULT_TOLERANCE_M,
                     home_elevation_m: float = 0.0) -> list[tuple[str, int, Path, Path]]:
-    """Write ``DIR/<glider>.plan`` and ``DIR/<glider>.waypoints`` for every glider of a plan; returns
+    """Write ``DIR/<glider>.plan``, ``DIR/<glider>.waypoints`` and the waypoints' names ``DIR/<glider>.names.tsv``
+    for every glider of a plan; returns
     ``(glider, route points, plan path, waypoints path)`` for the command to print."""
     from planner.plans import plan_from_dict
 
@@ -242,5 +254,6 @@ def export_missions(document: dict, scenario, out_dir, to_geodetic, tolerance_m:
         m = glider_mission(scenario, route, to_geodetic, tolerance_m, home_elevation_m)
         plan = write_qgc_plan(out / f"{m.id}.plan", m.items, m.home, scenario.planner.cruise_speed_mps)
         wpl = write_wpl(out / f"{m.id}.waypoints", m.items, m.home)
+        write_names(out / f"{m.id}.names.tsv", m.items)
         written.append((m.id, len(m.route), plan, wpl))
     return written
