@@ -29,12 +29,14 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from planner.plans import Plan
+from planner import Plan
 from sim.records import RECORD_FIELDS, FlightRecord
-from soar.record import signals_deferred
+from soar.record import signals_deferred, warn
 from soar.record.common import PlannedHeight, event_text, planned_route_3d, route_samples, thermal_cylinder
+from soar.record.viewer import no_display, unanswered
 
 LIVE_FLUSH_S = 5.0
+LIVE_CLOSE_S = 5.0           # the final flush waits this long for a live viewer
 SAVE_FLUSH_S = float(os.environ.get("COOPSOAR_RRD_FLUSH_S", "60.0"))   # simulated seconds a SIGKILL may lose
 VIEWER_PORT = 9876
 SERIES = ("height", "planned_height", "energy_error", "airspeed", "bank", "climb")
@@ -43,6 +45,33 @@ COLUMN = {name: k for k, name in enumerate(RECORD_FIELDS)}
 
 def recording_id(scenario_name: str, seed: int, gliders: list[str]) -> str:
     return str(uuid.uuid5(uuid.NAMESPACE_URL, f"coopsoar/{scenario_name}/{seed}/{'+'.join(sorted(gliders))}"))
+
+
+def live_viewer(live: tuple) -> str | None:
+    """The URL of the viewer to stream to as well as to the file: ``("connect", url)``'s, or for ``("spawn",)``
+    one of our own (started unless one already listens on VIEWER_PORT). None, after a one-line warning, when it
+    does not answer: the flight then records to flight.rrd alone."""
+    if not live:
+        return None
+    url = live[1] if live[0] == "connect" else f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"
+    why = unanswered(url) if live[0] == "connect" else _spawned(url)
+    if why is not None:
+        warn(f"no live Rerun viewer: {why}; recording to flight.rrd only")
+        return None
+    return url
+
+
+def _spawned(url: str) -> str | None:
+    """Start a viewer (Rerun waits up to about 6 s for it to listen); why it cannot be streamed to, or None."""
+    if unanswered(url) is None:              # a viewer is already listening there: stream to it
+        return None
+    if (why := no_display()) is not None:    # a viewer would exit at once (after Rerun's 6 s wait for it)
+        return why
+    try:
+        rr.spawn(port=VIEWER_PORT, connect=False)
+    except Exception as exc:                 # no rerun executable, or it failed to start
+        return f"the viewer could not be started ({' '.join(str(exc).split())})"
+    return unanswered(url)
 
 
 def blueprint() -> rrb.Blueprint:
@@ -62,14 +91,11 @@ class RerunRecorder:
         self.rec.set_log_time_enabled(False)
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.flush_every = LIVE_FLUSH_S if live else SAVE_FLUSH_S
+        viewer = live_viewer(live)
+        self.live = viewer is not None
+        self.flush_every = LIVE_FLUSH_S if self.live else SAVE_FLUSH_S
         self.pump = RrdPump(self.path)
-        sinks = [rr.FileSink(self.pump.fifo)]
-        if live[:1] == ("spawn",):                       # a viewer of our own, then stream to it as well
-            rr.spawn(port=VIEWER_PORT, connect=False, recording=self.rec)
-            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
-        elif live[:1] == ("connect",):
-            sinks.append(rr.GrpcSink(live[1]))
+        sinks = [rr.FileSink(self.pump.fifo)] + ([rr.GrpcSink(viewer)] if viewer else [])
         self.rows: dict[str, list] = {g: [] for g in gliders}      # every row; the tracks are drawn from them
         self.sent: dict[str, int] = {g: 0 for g in gliders}        # rows already sent as columns
         self.events: list[tuple[float, str]] = []
@@ -121,10 +147,10 @@ class RerunRecorder:
         """Push what was sent through Rerun's batcher to the file now (it would otherwise sit in memory for up to
         its flush tick, and a SIGKILL would lose it); a live sink is not waited for."""
         try:
-            self.rec.flush(timeout_sec=0.0 if self.flush_every == LIVE_FLUSH_S else 5.0)
+            self.rec.flush(timeout_sec=0.0 if self.live else 5.0)
         except Exception:                 # a slow sink: the rows are still queued, and the final flush waits
             return
-        if self.flush_every != LIVE_FLUSH_S:
+        if not self.live:
             self.pump.drain()
 
     def route(self, glider: str, t: float, route, version: int) -> None:
@@ -207,10 +233,22 @@ class RerunRecorder:
                         [a[:, [len(RECORD_FIELDS), c["height_m"]]]], colors=[[220, 40, 40]]), static=True)
         finally:
             try:
-                self.rec.flush()
+                self._final_flush()
                 self.rec.disconnect()
             finally:
                 self.pump.close()
+
+    def _final_flush(self) -> None:
+        """Everything to the file; a live viewer that went away meanwhile is waited for LIVE_CLOSE_S at most (Rerun
+        would retry for minutes), and only warned about: the file has the whole recording."""
+        if not self.live:
+            self.rec.flush()
+            return
+        try:
+            self.rec.flush(timeout_sec=LIVE_CLOSE_S)
+        except Exception as exc:
+            warn(f"the live Rerun viewer did not take the whole recording ({' '.join(str(exc).split())}); "
+                 f"{self.path} has it")
 
 
 class RrdPump:
@@ -237,8 +275,8 @@ class RrdPump:
                 try:
                     self.out.write(data)
                     self.out.flush()
-                except OSError as exc:
-                    self.error = exc
+                except (OSError, ValueError) as exc:       # ValueError: closed by close() after its wait
+                    self.error = exc if isinstance(exc, OSError) else OSError(errno.EIO, "Rerun wrote after its end")
 
     def drain(self, timeout_s: float = 2.0) -> None:
         """Wait (a little) until what Rerun has written into the pipe is in the file: a SIGKILL then keeps it."""
@@ -250,7 +288,10 @@ class RrdPump:
         """Once Rerun has let go of the pipe: the last bytes, then the copy's error, if any."""
         os.close(self.held_open)
         self.thread.join(timeout=60.0)
-        os.close(self.read_end)
+        if self.thread.is_alive():          # the copy is left to end with the process (its pipe stays open)
+            self.error = self.error or OSError(errno.ETIMEDOUT, "Rerun did not finish writing within 60 s")
+        else:
+            os.close(self.read_end)
         shutil.rmtree(self.folder, ignore_errors=True)
         try:
             self.out.close()
