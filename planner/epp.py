@@ -24,12 +24,13 @@ from __future__ import annotations
 import cmath
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize
 
 from planner.aircraft import load_polar
+from planner.conversions import compass_to_complex
 from planner.flight_mechanics import kappa_max, turn_sink_coefficient
 from planner.ph import bernstein
 from planner.ph.quintic import PHQuintic, curvature_bound, hermite
@@ -47,11 +48,10 @@ PENALTY_WEIGHTS = (1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4, 1e5)
 #: far (a warm start), then from the Hermite start
 ATTEMPTS = ((16, 0.01), (48, 0.03), (128, 0.08))
 SPLIT_LEGS = 8                   # a longer route is split at its thermals (``optimise_route``)
-
-
-def compass_to_complex(heading_deg: float) -> complex:
-    """Unit direction of a compass heading in the local frame (x east, y north)."""
-    return cmath.exp(1j * math.radians(90.0 - heading_deg))
+#: a leg longer than its chord plus this many full turns at its curvature bound is a runaway local minimum
+RUNAWAY_TURNS = 2.0
+#: the Hermite start's end tangents scaled by these, in turn, when a route ran away (``optimise_window``)
+RESTART_STRETCHES = (0.5, 2.0, 0.25, 4.0)
 
 
 @dataclass(frozen=True)
@@ -347,12 +347,14 @@ def _tangents(problem: RouteProblem) -> tuple[list[complex], list[complex]]:
     return d0, d1
 
 
-def _hermite_start(problem: RouteProblem, scale: float) -> np.ndarray:
+def _hermite_start(problem: RouteProblem, scale: float, stretch: float = 1.0) -> np.ndarray:
+    """Every leg's PH Hermite interpolant (w0, w1, w2) in the programme's scale, its end tangents ``_tangents``'s
+    times ``stretch``."""
     d0, d1 = _tangents(problem)
     starts, ends = problem.starts / scale, problem.ends / scale
     W = []
     for j in range(problem.n_legs):
-        curve = hermite(complex(starts[j]), d0[j] / scale, complex(ends[j]), d1[j] / scale)
+        curve = hermite(complex(starts[j]), stretch * d0[j] / scale, complex(ends[j]), stretch * d1[j] / scale)
         w = np.array([curve.w0, curve.w1, curve.w2])
         if j > 0 and problem.smooth[j - 1] and abs(w[0] + W[-1][2]) < abs(w[0] - W[-1][2]):
             w = -w                           # same curve; matches the sign of the shared coefficient
@@ -468,8 +470,6 @@ def _windows(problem: RouteProblem) -> list[tuple[int, int]]:
 def _window(problem: RouteProblem, a: int, b: int) -> RouteProblem:
     """Legs a..b-1 of a route as a route of their own: it starts where leg a starts (a thermal's exit, for
     a > 0) with a free heading, and ends at point b with a free heading unless b is the goal."""
-    from dataclasses import replace
-
     def part(values):
         return None if values is None else tuple(values[a:b])
 
@@ -486,7 +486,31 @@ def optimise_window(problem: RouteProblem, glider_id: str = "", scale: float | N
 
     Each attempt of ATTEMPTS (more samples, more margin) starts from the least bad route so far (a warm start:
     it is close to certified, so few iterations finish it) and then from the Hermite interpolants (``start``,
-    when given); the first certified route wins, else the least bad."""
+    when given); the first certified route wins, else the least bad. A route that ran away (a leg far longer
+    than its chord and a few turns: SLSQP's local minimum from a start heading away from the leg, seen at 25 km
+    for a 2 km glide, and 2.8 km at a heading 0.01 degrees off) is optimised again from Hermite starts with
+    longer and shorter end tangents, until one is certified and sane; the least bad, then shortest, is kept."""
+    route = _optimised_from(problem, glider_id, scale, start)
+    if not _ran_away(problem, route):
+        return route
+    scale = _scale(problem) if scale is None else scale
+    tries = [route]
+    for stretch in RESTART_STRETCHES:
+        tries.append(_optimised_from(problem, glider_id, scale, _hermite_start(problem, scale, stretch)))
+        if _route_badness(tries[-1]) == 0.0 and not _ran_away(problem, tries[-1]):
+            break
+    best = min(tries, key=lambda r: (_route_badness(r), r.arc_length_m))
+    return replace(best, iterations=sum(r.iterations for r in tries))
+
+
+def _ran_away(problem: RouteProblem, route: GliderRoute) -> bool:
+    chords = np.abs(problem.ends - problem.starts)
+    return any(leg.curve.arc_length() > chord + RUNAWAY_TURNS * 2 * math.pi / kappa
+               for leg, chord, kappa in zip(route.legs, chords, problem.kappa_limits))
+
+
+def _optimised_from(problem: RouteProblem, glider_id: str, scale: float | None, start: np.ndarray | None) -> GliderRoute:
+    """ATTEMPTS from one start (``optimise_window``)."""
     iterations, best = 0, None
     for samples, margin in ATTEMPTS:
         program = _Program(problem, samples, margin, scale, start)
@@ -543,8 +567,6 @@ def route_problems(scenario, vsp_plan, forecast=None, heights: dict | None = Non
 
 def _in_the_air(problem: RouteProblem, forecast, heights: dict, seq, n_ip: int, waypoints) -> RouteProblem:
     """The route problem with the thermals where the forecast air puts them, and each leg's flight."""
-    from dataclasses import replace
-
     points, exits = list(problem.points), []
     for k, j in enumerate(seq):
         if j < n_ip:

@@ -9,9 +9,7 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import Protocol, runtime_checkable
 
-from planner.air import ThermalField
-from planner.energy import start_height_m
-from planner.scenario import Glider, Scenario
+from planner import Glider, Scenario, ThermalField, start_height_m
 from sim.geodesy import LocalFrame
 from sim.guidance import PathAhead
 from sim.jsbsim_io import Airframe, InitialState, State

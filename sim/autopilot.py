@@ -15,15 +15,21 @@ from collections.abc import Callable
 
 import numpy as np
 
-from planner.air import ThermalField, column_centre
-from planner.energy import planned_gain
-from planner.prediction import height_profile
-from planner.routes import GliderRoute
-from planner.scenario import Glider, Scenario
+from planner import (
+    Glider,
+    GliderRoute,
+    Scenario,
+    ThermalField,
+    column_centre,
+    compass_deg,
+    height_of_range,
+    height_profile,
+    planned_gain,
+)
 from sim.guidance import PathAhead, circle_geometry
 from sim.modes import Mode, ModeMachine
 from sim.params import AircraftParams
-from sim.replanning import CRUISE_LIFT_MPS, SHORT_REASONS, GliderNow, Observation, compass_deg, lift_report, observation_of
+from sim.replanning import CRUISE_LIFT_MPS, SHORT_REASONS, GliderNow, Observation, lift_report, observation_of
 from sim.route import Projection, RouteTracker
 from sim.sensors import Reading, Sensors
 from sim.thermalling import Circling, ThermalForecast, ThermalVisit
@@ -165,7 +171,8 @@ class Autopilot:
             return -math.inf
         here = self.reading.position
         ways_on = [complex(*self.glider.goal)] + [complex(*t.at) for t in self.known.thermals if t.id != thermal_id]
-        return self.scenario.planner.reserve_m + min(abs(w - here) for w in ways_on) / self.best_glide_ratio
+        return height_of_range(min(abs(w - here) for w in ways_on), self.scenario.planner.reserve_m,
+                               self.best_glide_ratio)
 
     def _forecast_of(self, thermal_id: str) -> ThermalForecast:
         """What the autopilot believes of a thermal (the forecast, or the map of the last replan): its foot, rise

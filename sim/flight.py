@@ -16,19 +16,13 @@ import math
 import time
 from dataclasses import dataclass
 
-from planner.air import ThermalField
-from planner.air_point import point_updraft
-from planner.aircraft import load_polar
-from planner.energy import start_height_m
-from planner.glide import GlidePolar
-from planner.plans import Plan
-from planner.routes import GliderRoute
-from planner.scenario import Scenario
+from planner import GlidePolar, GliderRoute, Plan, Scenario, ThermalField, load_polar, point_updraft, start_height_m
 from sim.airframe import AirframeStart, start_jsbsim
 from sim.autopilot import Autopilot
 from sim.flight_log import FlightLog, GliderFlight, Recorder
-from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
+from sim.geodesy import LocalFrame, scenario_frame
 from sim.jsbsim_io import State
+from sim.modes import Mode
 from sim.params import AircraftParams, load_params
 from sim.records import FlightRecord
 from sim.replanning import GliderNow, Observation, Replanner
@@ -75,7 +69,7 @@ class Pilot:
                                    tick_s, self.log.event, forecast, config.rejoin_tolerance_m)
         self.ip_position = {p.id: complex(*p.at) for p in scenario.interest_points}
         self._count, self._log_every = -1, max(1, int(round(1.0 / (config.log_hz * tick_s))))
-        self._updraft = point_updraft(air)                     # = air.updraft_at, compiled (planner.air_point)
+        self._updraft = point_updraft(air)                     # = air.updraft_at, compiled (planner.air)
         self._last_fix: tuple | None = None              # (t, distance to the goal, height) at the last tick
         self.wind_east, self.wind_north = float(air.wind[0]), float(air.wind[1])
         self.airframe = start_airframe(scenario, self.glider, params, air, frame, self.autopilot.first_airspeed_mps,
@@ -199,13 +193,19 @@ class Pilot:
                 actual.imag)
 
     def _check_end(self, t: float, here: complex, height: float, projection: Projection | None) -> bool:
+        """The goal is reached inside its capture circle on the route's last leg, flying on (not circling): a route
+        that passes by its goal on the way to an interest point, or climbs a thermal beside it, has not arrived."""
         previous, self._last_fix = self._last_fix, (t, abs(here - self.goal), height)
-        if self._last_fix[1] <= self.config.capture_radius_m:
+        if self._last_fix[1] <= self.config.capture_radius_m and self._on_the_way_home():
             t, height = self._at_capture_circle(previous, self._last_fix)
             return self._end("goal", f"reached the goal at t = {t:.1f} s, {height:.1f} m above ground", t, height)
         if height < self.config.floor_m:
             return self._end("landed_out", self._landout_detail(t, here, projection))
         return True
+
+    def _on_the_way_home(self) -> bool:
+        autopilot = self.autopilot
+        return autopilot.leg == len(autopilot.legs) - 1 and autopilot.mode is not Mode.THERMAL
 
     def _landout_detail(self, t: float, here: complex, projection: Projection | None) -> str:
         s = projection.s if projection is not None else math.nan
@@ -220,9 +220,9 @@ class Pilot:
     def _at_capture_circle(self, before: tuple | None, after: tuple) -> tuple[float, float]:
         """(time, height) where the glider crossed the goal's capture circle, interpolated between the fixes
         (time, distance to the goal, height) of the ticks either side: the arrival is measured on the circle,
-        not up to a tick (1.2 m of flight at 10 Hz) inside it and a tick's flight later. A glider that starts
-        inside the circle (no fix ``before``) arrives where it starts."""
-        if before is None:
+        not up to a tick (1.2 m of flight at 10 Hz) inside it and a tick's flight later. A glider that was inside
+        the circle already (it starts there, or was there before its last leg) arrives where it is."""
+        if before is None or before[1] <= self.config.capture_radius_m:
             return after[0], after[2]
         (t0, d0, h0), (t1, d1, h1) = before, after
         f = (d0 - self.config.capture_radius_m) / (d0 - d1)
@@ -277,7 +277,7 @@ def start_pilots(scenario: Scenario, plan: Plan, air: ThermalField, config: Flig
     knowing the forecast (``fly_plan``'s start, and ``bench/flight.py``'s replay of a flight)."""
     forecast = ThermalField.of(scenario)
     params = load_params(scenario.aircraft)
-    frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
+    frame = scenario_frame(scenario)
     return [Pilot(scenario, route, params, air, frame, config, recorders, forecast, seed, start_airframe)
             for route in plan.routes.gliders]
 

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from planner.routes import GliderRoute
+from planner import GliderRoute
 from sim.records import FlightRecord, to_columns
 from sim.thermalling import ThermalVisit
 

@@ -16,12 +16,7 @@ from __future__ import annotations
 import cmath
 import math
 
-from planner.air import ThermalField
-from planner.aircraft import load_polar
-from planner.energy import start_height_m
-from planner.flight_mechanics import G
-from planner.glide import GlidePolar
-from planner.scenario import Glider, Scenario
+from planner import G, GlidePolar, Glider, Scenario, ThermalField, load_polar, start_height_m
 from sim.geodesy import LocalFrame
 from sim.guidance import PathAhead, lateral_bank
 from sim.jsbsim_io import State

@@ -36,9 +36,7 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
-from planner.air import column_centre, column_foot
-from planner.plans import Plan
-from planner.scenario import Glider, Scenario, Thermal
+from planner import Glider, Plan, Scenario, Thermal, column_centre, column_foot, range_of_height
 
 LIFETIME_S = 1200.0            # an observation is trusted this long
 ARRIVAL_MARGIN_M = 10.0        # predicted arrival this far below the reserve triggers a replan
@@ -145,11 +143,8 @@ def replan_scenario(scenario: Scenario, now: list[GliderNow], interest_points: s
 
 def _energy(scenario: Scenario, height_m: float) -> float:
     """The range the thesis's bookkeeping gives a height (the physical model reads the height itself)."""
-    return max(height_m - scenario.planner.reserve_m, 0.0) * scenario.planner.glide_ratio
-
-
-def compass_deg(velocity: complex) -> float:
-    return (90.0 - math.degrees(math.atan2(velocity.imag, velocity.real))) % 360.0
+    reserve = scenario.planner.reserve_m
+    return range_of_height(max(height_m, reserve), reserve, scenario.planner.glide_ratio)
 
 
 class TeamMember(Protocol):
@@ -208,7 +203,7 @@ class Replanner:
     every replan."""
 
     def __init__(self, scenario: Scenario, plan, share: bool = True, solver: str = "auto"):
-        from planner.energy import planned_gain
+        from planner import planned_gain
 
         self.scenario, self.share, self.solver = scenario, share, solver
         shared = ThermalMap(scenario.thermals)
@@ -306,16 +301,16 @@ class Replanner:
         import time
 
         import planner
-        from planner.planning import InfeasibleScenario
+        from planner import InfeasibleScenario, require_flyable
 
         problem = replan_scenario(scenario or self.scenario, states, points, thermals)
         started = time.perf_counter()
         try:
-            plan, why = planner.plan(problem, self.solver), ""
+            plan = planner.plan(problem, self.solver)
+            require_flyable(plan)              # only a route certified within its limits is flown
+            why = ""
         except InfeasibleScenario as exc:
             plan, why = None, str(exc)
-        if plan is not None and plan.routes is None:
-            plan, why = None, "no routes"
         return Attempt(plan, problem, why, time.perf_counter() - started)
 
     def _land(self, pilot: TeamMember, thermals: tuple[Thermal, ...], t: float, trigger: str, why: str) -> None:
@@ -378,7 +373,7 @@ def lift_report(glider: str, count: int, t: float, at: complex, height_m: float,
     """Lift met in cruise, as a new thermal of Allen's model: its foot below where the netto peaked (less the
     lean), w* such that Allen's peak at that height is the netto felt (an underestimate off the core), its top
     the forecast thermals' (or Allen's mid-range 1200 m)."""
-    from planner.air import allen_profile
+    from planner import allen_profile
 
     top = known.thermals[0].size_m if known.thermals else 1200.0
     per_w_star = float(allen_profile(0.0, height_m, 1.0, top)[0])

@@ -1,50 +1,44 @@
 """The fast forms of the flight step's parts (issue 17) against the models they stand for."""
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
 import orjson
+import pytest
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
+from planner import point_updraft
 from planner.air import ThermalField
-from planner.air_point import point_updraft
 from planner.scenario import Thermal, wind_vector
 from soar.cli import main
 from soar.record.mcap_log import MessageAppender
-
-RUNS = Path(__file__).resolve().parent.parent / "runs"
 
 
 def spec(ident, at, model, strength, size, top) -> Thermal:
     return Thermal(ident, at, 0.0, None, model, strength, size, top)
 
 
-def test_point_updraft_equals_the_field_bit_for_bit():
-    """The compiled one-point field gives exactly what ThermalField.updraft_at gives, on every model, with wind,
-    environmental sink and uniform sink, above and below the mixing layer, in and out of the cores."""
+def test_the_point_field_is_compiled_once_per_field_and_is_what_the_field_answers():
+    """The flight asks the compiled one-point field (``point_updraft``) at every tick: it is built once per field,
+    and ``updraft_at`` is that function (test_one_home holds it to the vectorised definition)."""
     rng = np.random.default_rng(17)
-    specs = [spec("a", (0.0, 0.0), "allen", 2.5, 1200.0, 1200.0),
-             spec("b", (700.0, 300.0), "gaussian", 3.0, 60.0, 900.0),
-             spec("c", (-400.0, 600.0), "allen", 1.8, 900.0, 900.0),
-             spec("d", (300.0, -200.0), "allen", 1.2, 2500.0, 2500.0)]
-    fields = (ThermalField(specs, wind_vector(200.0, 3.0), 0.2, 4000.0 ** 2), ThermalField(specs[:1]),
-              ThermalField(specs[1:2], sink_mps=0.3), ThermalField(specs[3:], wind_vector(45.0, 6.0)),
-              ThermalField([]), ThermalField([], sink_mps=0.5))
-    for field in fields:
+    specs = [spec("a", (0.0, 0.0), "allen", 2.5, 1200.0, 1200.0), spec("b", (700.0, 300.0), "gaussian", 3.0, 60.0, 900.0)]
+    for field in (ThermalField(specs, wind_vector(200.0, 3.0), 0.2, 4000.0 ** 2), ThermalField([], sink_mps=0.5)):
         fast = point_updraft(field)
-        x, y, z = rng.uniform(-900, 1500, 4000), rng.uniform(-600, 1300, 4000), rng.uniform(-5, 2600, 4000)
-        exact = [field.updraft_at(a, b, c) for a, b, c in zip(x.tolist(), y.tolist(), z.tolist())]
-        assert [fast(a, b, c) for a, b, c in zip(x.tolist(), y.tolist(), z.tolist())] == exact
-        assert point_updraft(field) is fast                      # compiled once per field
+        assert point_updraft(field) is fast
+        x, y, z = rng.uniform(-900, 1500, 50), rng.uniform(-600, 1300, 50), rng.uniform(-5, 2600, 50)
+        assert [fast(*p) for p in zip(x.tolist(), y.tolist(), z.tolist())] == \
+            [field.updraft_at(*p) for p in zip(x.tolist(), y.tolist(), z.tolist())]
 
 
-def test_report_from_the_flight_in_memory_equals_the_report_read_back_from_the_mcap(tmp_path):
+@pytest.mark.flight
+def test_report_from_the_flight_in_memory_equals_the_report_read_back_from_the_mcap(s1_run, tmp_path):
     """soar fly builds its report from the records it has just flown; soar report on the folder reads the MCAP
     back: the two reports are the same, text and pictures."""
-    out = tmp_path / "s1"
-    assert main(["fly", str(RUNS / "thesis" / "s1.toml"), "-o", str(out), "--rerun", "off"]) == 0
+    out = shutil.copytree(s1_run, tmp_path / "s1")
     from_memory = {p.name: p.read_bytes() for p in out.glob("report*")}
     for path in out.glob("report*"):
         path.unlink()
