@@ -6,6 +6,7 @@ import pytest
 from browser import open_page
 from demo_run import flown_demo, smoke_batch
 
+pytestmark = [pytest.mark.flight, pytest.mark.browser, pytest.mark.slow]
 
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory):

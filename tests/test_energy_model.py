@@ -178,6 +178,7 @@ def flights(tmp_path_factory):
     return out
 
 
+@pytest.mark.flight
 @pytest.mark.parametrize("case", ["still", "windy"])
 def test_predicted_arrival_heights_hold_in_the_flight(flights, case):
     """Within the issue's bounds: 5 m in still air, 10 m in wind (its bound for nine gliders in ten). The plan's
@@ -191,6 +192,7 @@ def test_predicted_arrival_heights_hold_in_the_flight(flights, case):
         assert all(abs(t["achieved_gain_m"] - t["planned_gain_m"]) <= 3.0 for t in g["thermals"])
 
 
+@pytest.mark.flight
 def test_each_leg_is_flown_at_its_planned_airspeed(flights):
     for g in flights["windy"]["gliders"]:
         assert g["airspeed_error_max_mps"] < 1.5
@@ -239,6 +241,7 @@ def test_a_route_that_misses_a_column_gets_no_climb_from_it():
     assert all(t.gain_m == 0.0 and t.time_s == 0.0 for p in predictions for t in p.thermals)
 
 
+@pytest.mark.flight
 def test_in_a_strong_wind_the_glider_finds_its_thermal_and_arrives_as_predicted(tmp_path):
     """s2 in 6 m/s from the west with w* 3, in JSBSim: before the routes were planned at the heights they meet
     the thermals, g1 reached t1's waypoint 125 m downwind of the column, never found it, and landed out where 138 m

@@ -28,9 +28,13 @@ def fly(tmp_path_factory, scenario: Path, *extra: str) -> tuple[int, dict, Path]
 
 @pytest.fixture(scope="module", params=["s1", "s2", "s3"])
 def thesis_flight(request, tmp_path_factory):
+    if request.param == "s1":                   # the run's shared reference flight (the same command)
+        out = request.getfixturevalue("s1_run")
+        return 0, json.loads((out / "summary.json").read_text()), out
     return fly(tmp_path_factory, RUNS / "thesis" / f"{request.param}.toml")
 
 
+@pytest.mark.flight
 def test_every_glider_reaches_goal_and_every_planned_interest_point(thesis_flight):
     code, summary, out = thesis_flight
     assert code == 0
@@ -42,6 +46,7 @@ def test_every_glider_reaches_goal_and_every_planned_interest_point(thesis_fligh
         assert all(d <= 10.0 for d in glider["interest_point_closest_m"].values())
 
 
+@pytest.mark.flight
 def test_tracking_airspeed_and_coordination_meet_the_acceptance_limits(thesis_flight):
     _, summary, out = thesis_flight
     tracks = read_tracks(out / "tracks.npz")
@@ -55,6 +60,7 @@ def test_tracking_airspeed_and_coordination_meet_the_acceptance_limits(thesis_fl
         assert len(track["t"]) == pytest.approx(glider["sim_time_s"] * 10.0, abs=2)     # logged at 10 Hz
 
 
+@pytest.mark.flight
 def test_thermals_are_climbed_and_left(thesis_flight):
     _, summary, _ = thesis_flight
     for glider in summary["gliders"]:
@@ -96,6 +102,7 @@ ISSUE_17_TOLERANCES = (1.0, 0.1, 0.05)
 @pytest.mark.parametrize("reference, tolerances", [
     (REFERENCE_FLIGHT, (HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS)),
     (BEFORE_ISSUE_17, ISSUE_17_TOLERANCES)], ids=["today", "before-issue-17"])
+@pytest.mark.flight
 def test_the_flight_is_the_references_within_the_stated_tolerances(thesis_flight, reference, tolerances):
     _, summary, _ = thesis_flight
     before = reference[summary["scenario"]]
@@ -105,6 +112,7 @@ def test_the_flight_is_the_references_within_the_stated_tolerances(thesis_flight
             assert value == pytest.approx(expected, abs=tolerance)
 
 
+@pytest.mark.flight
 def test_allen_thermal_of_w_star_2_5_gives_the_planned_gain(tmp_path_factory):
     code, summary, _ = fly(tmp_path_factory, RUNS / "checks" / "one_thermal.toml")
     glider = summary["gliders"][0]
@@ -118,6 +126,7 @@ def test_allen_thermal_of_w_star_2_5_gives_the_planned_gain(tmp_path_factory):
     assert thermal["climb_mps"] > 0.8
 
 
+@pytest.mark.flight
 def test_short_of_energy_lands_out_and_says_where_and_why(tmp_path_factory):
     code, summary, out = fly(tmp_path_factory, RUNS / "checks" / "short_of_energy.toml")
     glider = summary["gliders"][0]
@@ -128,11 +137,12 @@ def test_short_of_energy_lands_out_and_says_where_and_why(tmp_path_factory):
     assert (out / "plan.json").exists() and (out / "tracks.npz").exists()
 
 
-def test_the_arrival_is_measured_on_the_capture_circle(tmp_path_factory):
+@pytest.mark.flight
+def test_the_arrival_is_measured_on_the_capture_circle(s1_run, tmp_path_factory):
     """s1's g1 crosses the goal's circle between two ticks: its arrival height lies between their heights (the
     records at 10 Hz are the ticks); a glider that starts inside its goal's circle arrives where it starts."""
-    _, summary, out = fly(tmp_path_factory, RUNS / "thesis" / "s1.toml", "--rerun", "off")
-    track, glider = read_tracks(out / "tracks.npz")["g1"], summary["gliders"][0]
+    summary = json.loads((s1_run / "summary.json").read_text())
+    track, glider = read_tracks(s1_run / "tracks.npz")["g1"], summary["gliders"][0]
     heights = track["height_m"][-2:]
     assert min(heights) - 1e-9 <= glider["final_height_m"] <= max(heights) + 1e-9
     doc = tomllib.loads((RUNS / "thesis" / "s1.toml").read_text())
@@ -147,6 +157,7 @@ def test_the_arrival_is_measured_on_the_capture_circle(tmp_path_factory):
     assert inside["final_height_m"] == pytest.approx(inside["start_height_m"], abs=0.5)
 
 
+@pytest.mark.flight
 def test_same_scenario_and_seed_fly_identically(tmp_path_factory):
     runs = [fly(tmp_path_factory, RUNS / "checks" / "one_thermal.toml", "--seed", "7") for _ in range(2)]
     strip = lambda s: {**s, "gliders": [{k: v for k, v in g.items() if k != "wall_time_s"}  # noqa: E731
@@ -158,6 +169,7 @@ def test_same_scenario_and_seed_fly_identically(tmp_path_factory):
             assert np.array_equal(first[glider][name], second[glider][name], equal_nan=True)
 
 
+@pytest.mark.flight
 def test_sgs126_follows_its_route(tmp_path_factory):
     code, summary, _ = fly(tmp_path_factory, RUNS / "checks" / "sgs126.toml")
     glider = summary["gliders"][0]
@@ -166,6 +178,7 @@ def test_sgs126_follows_its_route(tmp_path_factory):
     assert glider["interest_points_missed"] == []
 
 
+@pytest.mark.flight
 def test_fly_takes_a_given_plan_and_rejects_unknown_ids(tmp_path):
     scenario = RUNS / "checks" / "one_thermal.toml"
     plan = tmp_path / "plan.json"
@@ -213,6 +226,7 @@ def test_route_projection_finds_the_nearest_point():
         assert abs(proj.cross_track) == pytest.approx(abs(p - proj.point), abs=1e-6) or proj.t in (0.0, 1.0)
 
 
+@pytest.mark.flight
 def test_turn_aware_model_is_within_3_percent_of_the_flight(thesis_flight):
     _, summary, _ = thesis_flight
     for glider in summary["gliders"]:

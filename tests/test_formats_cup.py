@@ -162,6 +162,7 @@ def test_a_document_without_names_is_left_alone():
     assert resolve_document(doc, RUNS / "demo.toml", DEFAULT_ORIGIN) is doc
 
 
+@pytest.mark.flight
 def test_a_scenario_named_from_cup_flies_like_the_one_in_metres(tmp_path, tmp_path_factory):
     """The acceptance check on the flight: the demo with every point named from a CUP file (resolved by
     ``resolve_document``, then the unchanged loader) against the demo in metres: same outcomes and interest

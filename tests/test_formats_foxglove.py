@@ -45,6 +45,7 @@ def test_template_opens_as_is_for_a_one_glider_run():
     assert layout_for(["g1"]) == json.loads(TEMPLATE.read_text())
 
 
+@pytest.mark.flight
 def test_every_topic_and_plotted_field_is_in_the_recording(recording, tmp_path):
     _, channels, first = recording
     gliders = sorted({t.split("/")[2] for t in channels if t.startswith("/glider/")})

@@ -31,6 +31,7 @@ def run(tmp_path_factory):
     return folder, document, tracks, sorted((folder / "igc").glob("*.igc"))      # written by soar fly itself
 
 
+@pytest.mark.flight
 def test_every_glider_has_an_igc_file_that_aerofiles_reads_without_errors(run):
     _, _, tracks, paths = run
     assert sorted(p.name for p in paths) == sorted(f"{g}.igc" for g in tracks)
@@ -43,11 +44,13 @@ def test_every_glider_has_an_igc_file_that_aerofiles_reads_without_errors(run):
         assert header["glider_model"] == "coopsoar-uav" and header["glider_registration"] == path.stem
 
 
+@pytest.mark.flight
 def test_the_layout_is_written_beside_the_recording(run):
     folder, _, tracks, _ = run
     assert json.loads((folder / LAYOUT_NAME).read_text()) == layout_for(list(tracks))
 
 
+@pytest.mark.flight
 def test_task_declaration_lists_the_planned_waypoints(run):
     _, document, _, paths = run
     for g, path in zip(document["vsp"]["gliders"], sorted(paths)):
@@ -58,6 +61,7 @@ def test_task_declaration_lists_the_planned_waypoints(run):
         assert task["num_turnpoints"] == len(g["sequence"]) - 1
 
 
+@pytest.mark.flight
 def test_fixes_are_1hz_and_within_a_metre_of_the_tracks(run):
     _, _, tracks, paths = run
     for path in paths:
@@ -74,6 +78,7 @@ def test_fixes_are_1hz_and_within_a_metre_of_the_tracks(run):
         assert np.array_equal(fixes["pressure_alt_m"], fixes["gnss_alt_m"])
 
 
+@pytest.mark.flight
 def test_without_extensions_a_reader_still_gets_the_thousandth_minute(run):
     """The B record's body holds the truncated coordinate, so LAD/LOD only ever add (spec 4.1)."""
     paths = run[3]

@@ -258,6 +258,7 @@ def chunk_ends_and_counts(path: Path) -> list[tuple[int, int]]:
     return out
 
 
+@pytest.mark.flight
 def test_torn_mcap_at_150_random_cuts_never_raises_and_keeps_what_precedes_the_cut(flown, tmp_path):
     whole = flown / "flight.mcap"
     data = whole.read_bytes()
@@ -279,6 +280,7 @@ def test_torn_mcap_at_150_random_cuts_never_raises_and_keeps_what_precedes_the_c
 
 @pytest.mark.parametrize("damage", ["garbage mcap", "empty mcap", "garbage rrd", "half rrd", "torn summary",
                                     "torn tracks", "torn plan"])
+@pytest.mark.flight
 def test_check_and_report_never_raise_on_damaged_files(flown, tmp_path, capsys, damage):
     run = copy_run(flown, tmp_path / "run")
     name, how = {"garbage mcap": ("flight.mcap", "garbage"), "empty mcap": ("flight.mcap", "empty"),
@@ -298,6 +300,7 @@ def test_check_and_report_never_raise_on_damaged_files(flown, tmp_path, capsys, 
         assert code == 1 and "recovered" in (run / "report.md").read_text()
 
 
+@pytest.mark.flight
 def test_report_of_a_killed_run_says_what_was_recovered(flown, tmp_path, capsys):
     run = copy_run(flown, tmp_path / "killed")
     (run / "summary.json").unlink()
@@ -309,6 +312,7 @@ def test_report_of_a_killed_run_says_what_was_recovered(flown, tmp_path, capsys)
     assert "report_height_g1.png" in text and (run / "report_height_g1.png").exists()
 
 
+@pytest.mark.flight
 def test_report_of_a_diverged_glider_leaves_out_the_non_finite_states(flown, tmp_path, monkeypatch):
     import soar.report
 
@@ -327,6 +331,7 @@ def test_report_of_a_diverged_glider_leaves_out_the_non_finite_states(flown, tmp
     assert "Verdict" in md.read_text() and "diverged" in md.read_text()
 
 
+@pytest.mark.flight
 def test_report_of_a_nan_route_is_partial(flown, tmp_path, capsys):
     run = copy_run(flown, tmp_path / "nan-route")
     doc = json.loads((run / "plan.json").read_text())
@@ -356,6 +361,7 @@ def _wait_for(path: Path, size: int, process: subprocess.Popen) -> None:
         time.sleep(0.05)
 
 
+@pytest.mark.flight
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_ctrl_c_and_sigterm_exit_with_one_line_and_a_closed_mcap(tmp_path, signum, code):
     process = _start(tmp_path)
@@ -368,6 +374,7 @@ def test_ctrl_c_and_sigterm_exit_with_one_line_and_a_closed_mcap(tmp_path, signu
         assert make_reader(f, validate_crcs=True).get_summary().statistics.message_count > 1000
 
 
+@pytest.mark.flight
 @pytest.mark.parametrize("stage", ["_metadata", "_scene"])
 def test_a_signal_during_the_recorders_set_up_still_closes_the_mcap(tmp_path, monkeypatch, stage):
     from soar.mission import run_mission
@@ -383,6 +390,7 @@ def test_a_signal_during_the_recorders_set_up_still_closes_the_mcap(tmp_path, mo
         assert make_reader(f).get_summary() is not None          # footer written: the file is whole
 
 
+@pytest.mark.flight
 def test_a_finished_folder_is_refused_without_overwrite(flown, tmp_path, capsys):
     run = copy_run(flown, tmp_path / "done")
     assert main(["fly", str(RUNS / "checks" / "one_thermal.toml"), "-o", str(run)]) == 2
@@ -408,6 +416,7 @@ RRD_KILL = textwrap.dedent("""
 """)
 
 
+@pytest.mark.flight
 def test_sigkill_at_half_the_demo_loses_at_most_the_rrd_chunk_interval(tmp_path):
     from soar.record.rerun_log import SAVE_FLUSH_S
 
@@ -445,6 +454,7 @@ def test_non_utf8_sweep(tmp_path, capsys):
     assert "not UTF-8" in one_line_error(capsys)
 
 
+@pytest.mark.flight
 def test_failed_runs_exit_5_and_are_retried_on_the_next_run(tmp_path, capsys):
     from soar.batch import read_results, results_path
 
@@ -517,6 +527,7 @@ def test_scenario_error_messages_stay_one_line_for_odd_keys(tmp_path, capsys):
         load_scenario(path)
 
 
+@pytest.mark.flight
 def test_a_full_disk_is_one_line_and_its_torn_files_are_readable(tmp_path, capsys):
     disk = tmp_path / "disk"
     disk.mkdir()

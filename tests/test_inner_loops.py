@@ -17,6 +17,7 @@ from sim.params import load_params
 from sim.trim import trim_glider
 from tests.reference_loops import InnerLoops
 
+pytestmark = pytest.mark.flight
 SECONDS = 70.0
 
 

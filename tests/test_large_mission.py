@@ -16,6 +16,7 @@ from planner.scenario import Glider, InterestPoint, Scenario, Thermal, load_scen
 from planner.vsp.problem import VspProblem
 from soar.cli import main
 
+pytestmark = pytest.mark.usefixtures("lns_kernel")
 RUNS = Path(__file__).resolve().parent.parent / "runs"
 SURVEY = RUNS / "checks" / "survey-100.toml"
 

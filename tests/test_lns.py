@@ -15,6 +15,7 @@ from planner.vsp.bound import score_upper_bound
 from planner.vsp.problem import ProblemTooLarge, VspProblem
 from soar.cli import main
 
+pytestmark = pytest.mark.usefixtures("lns_kernel")
 #: (gliders, interest points, thermals) of the dp comparison, 10 to 18 waypoints, thermals in every one
 SIZES = [(2, 6, 4), (3, 7, 4), (2, 9, 5), (3, 9, 4), (2, 11, 5), (3, 10, 4), (2, 12, 6), (2, 13, 5)]
 SEEDS = range(3)

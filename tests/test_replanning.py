@@ -75,6 +75,7 @@ def missing(tmp_path_factory):
     return off, on, out
 
 
+@pytest.mark.flight
 def test_a_missing_thermal_is_searched_for_then_the_glider_replans_to_another_and_reaches_its_goal(missing):
     off, on, out = missing
     assert glider(off, "g1")["thermals"][0]["left_because"] == "not_found"
@@ -89,6 +90,7 @@ def test_a_missing_thermal_is_searched_for_then_the_glider_replans_to_another_an
     assert all(r["latency_s"] < 30.0 for r in on["replans"])
 
 
+@pytest.mark.flight
 def test_the_switch_to_a_new_route_keeps_the_bank_within_its_limit(missing):
     from soar.tracks import read_tracks
 
@@ -102,6 +104,7 @@ def test_the_switch_to_a_new_route_keeps_the_bank_within_its_limit(missing):
     assert np.max(np.abs(np.diff(g1["bank_rad"][after]) / np.diff(g1["t"][after]))) < math.radians(60.0)
 
 
+@pytest.mark.flight
 def test_the_recordings_and_the_report_carry_each_plan_version(missing):
     import rerun.chunk
     from mcap.reader import make_reader
@@ -120,6 +123,7 @@ def test_the_recordings_and_the_report_carry_each_plan_version(missing):
     assert "t1 left not_found" in replans and "plans/001.json" in replans
 
 
+@pytest.mark.flight
 def test_lift_met_by_one_glider_brings_another_home_only_when_shared(tmp_path):
     alone, _ = fly(tmp_path, case_shared_lift(), "alone", "--share-thermals", "off")
     assert glider(alone, "g2")["outcome"] == "landed_out"
@@ -133,6 +137,7 @@ def test_lift_met_by_one_glider_brings_another_home_only_when_shared(tmp_path):
     assert any("report from g1" in r["trigger"] for r in shared["replans"])
 
 
+@pytest.mark.flight
 @pytest.mark.parametrize("goal_m", [4000.0, 7000.0])
 def test_a_glider_no_plan_brings_home_is_told_so_and_sent_to_its_best_landing(tmp_path, goal_m):
     off, _ = fly(tmp_path, case_no_way_home(goal_m), "off", "--replan", "off")
@@ -151,6 +156,7 @@ def test_a_glider_no_plan_brings_home_is_told_so_and_sent_to_its_best_landing(tm
         assert g1["final_distance_to_goal_m"] < glider(off, "g1")["final_distance_to_goal_m"]
 
 
+@pytest.mark.flight
 def test_with_replanning_a_search_stops_where_the_way_on_needs_its_height(tmp_path):
     """5500 m to go from 230 m: searching for the missing t1 to the end (as without replanning) leaves too little
     to glide home; stopping at the floor (the reserve plus the glide to the goal) leaves enough below the reserve."""
@@ -212,6 +218,7 @@ def test_bad_replanning_flags_are_refused(tmp_path, flag, capsys):
     assert exit_.value.code == 2
 
 
+@pytest.mark.flight
 def test_a_sweep_flies_every_sample_each_way(tmp_path):
     from soar.batch import load_sweep, tasks
 

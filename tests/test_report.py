@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 import json
+import shutil
 from html.parser import HTMLParser
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,14 +14,12 @@ from soar.cli import main
 from soar.report import read_states
 from soar.tracks import read_tracks
 
-RUNS = Path(__file__).resolve().parent.parent / "runs"
 VOID = {"meta", "img", "br", "hr", "link", "input"}
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("report")
-    assert main(["fly", str(RUNS / "thesis" / "s1.toml"), "-o", str(out), "--rerun", "off"]) == 0
+def report(s1_run, tmp_path_factory):
+    out = shutil.copytree(s1_run, tmp_path_factory.mktemp("report") / "s1")
     (out / "report.md").unlink()
     assert main(["report", str(out)]) == 0              # from the run's files alone (scenario from the MCAP)
     return out, json.loads((out / "summary.json").read_text())
@@ -44,6 +42,7 @@ class Structure(HTMLParser):
             self.errors.append(tag)
 
 
+@pytest.mark.flight
 def test_html_is_valid_and_self_contained(report):
     out, summary = report
     page = (out / "report.html").read_text()
@@ -55,6 +54,7 @@ def test_html_is_valid_and_self_contained(report):
     assert "script" not in parser.tags and "link" not in parser.tags
 
 
+@pytest.mark.flight
 def test_tables_agree_with_summary(report):
     out, summary = report
     md = (out / "report.md").read_text()
@@ -70,6 +70,7 @@ def test_tables_agree_with_summary(report):
             assert f"| {t['id']} | {t['planned_gain_m']:.1f} | {t['achieved_gain_m']:.1f} |" in md
 
 
+@pytest.mark.flight
 def test_leg_tables_add_up_to_the_glider_totals(report):
     out, summary = report
     md = (out / "report.md").read_text()
@@ -84,6 +85,7 @@ def test_leg_tables_add_up_to_the_glider_totals(report):
         assert sum(float(r[8]) for r in rows) == pytest.approx(g["air_relative_cruise_loss_m"], rel=0.02)
 
 
+@pytest.mark.flight
 def test_report_reads_the_mcap_not_memory(report):
     out, _ = report
     from_mcap = read_states(out / "flight.mcap")

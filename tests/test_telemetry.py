@@ -20,6 +20,7 @@ from soar.cli import main
 from soar.record.check import json_decoder_factory, recover
 from soar.tracks import read_tracks
 
+pytestmark = pytest.mark.flight
 RUNS = Path(__file__).resolve().parent.parent / "runs"
 FOXGLOVE = {"pose": "foxglove.PoseInFrame", "tf": "foxglove.FrameTransform", "fix": "foxglove.LocationFix",
             "events": "foxglove.Log", "state": "coopsoar.GliderState", "energy": "coopsoar.Energy"}

@@ -170,6 +170,7 @@ def test_an_actual_only_thermal_needs_a_unique_id(tmp_path, capsys):
 
 
 # --- flights ----------------------------------------------------------------------------------------------
+@pytest.mark.flight
 @pytest.mark.parametrize("offset_m, direction_deg", [(0.0, 0.0), (30.0, 120.0), (60.0, 240.0), (90.0, 300.0)])
 def test_the_glider_centres_a_thermal_away_from_its_forecast(offset_m, direction_deg):
     a = math.radians(direction_deg)
@@ -183,6 +184,7 @@ def test_the_glider_centres_a_thermal_away_from_its_forecast(offset_m, direction
     assert flight.outcome == "goal"
 
 
+@pytest.mark.flight
 def test_a_wind_the_forecast_missed_leans_the_column_where_the_glider_measures_it():
     """Forecast still air, 3 m/s from the south in fact: the column leans hundreds of metres north at the entry
     height, and the glider looks for it there (its own wind estimate), not above the forecast's foot."""
@@ -205,6 +207,7 @@ def steady_climb(flight) -> float:
     return float(np.polyfit(r["t"][steady], r["height_m"][steady], 1)[0])
 
 
+@pytest.mark.flight
 def test_in_4_mps_of_wind_the_climb_is_at_least_90_percent_of_the_still_air_climb():
     still = steady_climb(fly_one(document(gain=250.0, goal_x=6500.0))[2])
     for wind_from in (270.0, 45.0):
@@ -212,6 +215,7 @@ def test_in_4_mps_of_wind_the_climb_is_at_least_90_percent_of_the_still_air_clim
         assert windy >= 0.9 * still, (wind_from, windy, still)
 
 
+@pytest.mark.flight
 def test_a_forecast_thermal_that_is_not_there_is_searched_for_then_left_and_the_flight_goes_on():
     _, _, flight = fly_one(document({"exists": False}))
     (visit,) = flight.thermals
@@ -230,6 +234,7 @@ def flown_messages(folder: Path) -> list[tuple]:
                 if c.topic.startswith("/glider/")]
 
 
+@pytest.mark.flight
 def test_two_seeds_give_two_flights_and_one_seed_the_same_files_twice(tmp_path):
     path = tmp_path / "found.toml"
     path.write_text(tomli_w.dumps(document({"offset_m": [40.0, 20.0]})))
@@ -253,6 +258,7 @@ def found_run(tmp_path_factory) -> Path:
     return folder / "out"
 
 
+@pytest.mark.flight
 def test_the_summary_says_what_was_found_and_how_well_it_was_estimated(found_run):
     (thermal,) = json.loads((found_run / "summary.json").read_text())["gliders"][0]["thermals"]
     assert thermal["found"] is True and thermal["left_because"] == "gain" and thermal["search_time_s"] == 0.0
@@ -261,6 +267,7 @@ def test_the_summary_says_what_was_found_and_how_well_it_was_estimated(found_run
     assert math.dist(thermal["forecast_centre"], thermal["actual_centre"]) > 40.0
 
 
+@pytest.mark.flight
 def test_the_mcap_recording_carries_the_estimate_beside_the_actual_centre(found_run):
     from mcap.reader import make_reader
 
@@ -273,6 +280,7 @@ def test_the_mcap_recording_carries_the_estimate_beside_the_actual_centre(found_
     assert error(first) > 30.0 > 15.0 > error(last)          # from the forecast to the thermal: the filter converges
 
 
+@pytest.mark.flight
 def test_the_rerun_recording_carries_the_estimate(found_run):
     import rerun.chunk
 
@@ -289,6 +297,7 @@ def test_the_rerun_recording_carries_the_estimate(found_run):
     assert points == 2 * len(errors)
 
 
+@pytest.mark.flight
 def test_the_report_compares_forecast_actual_and_estimate(found_run):
     assert main(["report", str(found_run)]) == 0
     text = (found_run / "report.md").read_text()

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import sys
 import time
 
 import numpy as np
@@ -134,6 +135,7 @@ def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int
         _lns_kernel as kernel,  # numba: imported (and compiled or loaded) only when used
     )
 
+    _say_if_compiling(kernel)
     P, current = arrays(problem), empty_solution(problem)
     for g, chain in enumerate(chains):
         kernel.refresh(P, current, g)
@@ -159,6 +161,19 @@ def solve(problem: VspProblem, time_limit: float = DEFAULT_TIME_LIMIT, seed: int
     stats = run.stats(seed) | {"time_s": time.perf_counter() - started, "start_s": run.started - started,
                                "score_bound": score_upper_bound(problem)}
     return plan_from_sequences("lns", problem, _sequences(best), stats)
+
+
+def _say_if_compiling(kernel) -> None:
+    """One line on stderr when numba is about to compile the kernel (a minute of silence otherwise): this process
+    has not compiled it and numba's disk cache holds no build of it for this CPU."""
+    dispatcher = kernel.iterate
+    try:
+        machine = dispatcher.targetctx.codegen().magic_tuple()
+        cached = any(key[1] == machine for key in dispatcher._cache._cache_file._load_index())
+    except AttributeError:              # numba's cache internals moved: plan without the message
+        return
+    if not dispatcher.signatures and not cached:
+        print("compiling the LNS kernel (first use, about a minute; cached afterwards)", file=sys.stderr, flush=True)
 
 
 def _sequences(solution: tuple) -> list[tuple[int, ...]]:
