@@ -10,6 +10,7 @@ import numpy as np
 
 from soar import html as page_html
 from soar.pictures import plt, png_bytes
+from soar.summary import DIFFERENCE_SIGN
 
 WORST = 5
 
@@ -26,7 +27,7 @@ def _picture(rows: list[dict]) -> bytes:
         if len(values):
             a.hist(values, bins=15, alpha=0.6, label=f"{label} (mean {values.mean():+.1f} %)")
             a.legend(fontsize=8)
-    a.set_xlabel("predicted - flown air-relative cruise loss [%]")
+    a.set_xlabel("model error: predicted - flown air-relative cruise loss [% of flown]")
     a.set_ylabel("gliders")
     margins = _numbers(rows, "arrival_height_m")
     if len(margins):
@@ -70,7 +71,7 @@ def write_batch_report(rows: list[dict], out: Path, name: str) -> tuple[Path, Pa
     png = _picture(rows)
     (out / "batch-report.png").write_bytes(png)
     stats, worst = _stats(rows), _worst(rows)
-    md = [f"# Batch report: {name}", "", "| quantity | value |", "|---|---|"]
+    md = [f"# Batch report: {name}", "", DIFFERENCE_SIGN, "", "| quantity | value |", "|---|---|"]
     md += [f"| {k} | {v} |" for k, v in stats]
     md += ["", "![distributions](batch-report.png)", "", "## Worst runs", "",
            "| run | glider | outcome | turn-aware err % | thesis err % | arrival m | detail |", "|---|---|---|---|---|---|---|"]
@@ -89,6 +90,7 @@ def write_batch_report(rows: list[dict], out: Path, name: str) -> tuple[Path, Pa
     page = page_html.page(f"Batch report: {name}", [
         f"<p class=\"lead\">{html.escape(headline.get('runs', '0'))} runs; every glider at its goal in "
         f"{html.escape(headline.get('runs with every glider at its goal', '0'))}.</p>",
+        f"<p>{html.escape(DIFFERENCE_SIGN)}</p>",
         "<h2>Summary</h2>", page_html.table(["quantity", "value"], cells),
         "<h2>Distributions</h2>", page_html.figure("distributions", png, "energy-model errors and arrival heights"),
         "<h2>Worst runs</h2>",

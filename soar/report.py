@@ -37,7 +37,7 @@ from soar import html as page_html
 from soar.formats.cup import load_scenario
 from soar.pictures import png_bytes
 from soar.record.common import planned_route_3d
-from soar.summary import percent_error
+from soar.summary import DIFFERENCE_SIGN, percent_error
 
 
 def read_states(mcap_path: Path) -> dict[str, dict[str, np.ndarray]]:
@@ -109,24 +109,26 @@ def leg_rows(scenario: Scenario, route: GliderRoute, track: dict, turn_aware: Tu
 
 
 def verdict(scenario: Scenario, glider: dict, turn_aware: TurnAwareModel, wind: bool) -> tuple[str, dict]:
-    """Did the energy hold, and what made the thesis prediction differ from the flight (largest term wins)."""
+    """Did the energy hold, and what made the arrival differ from the thesis prediction (largest term wins). Each
+    cause is in metres of height, flown - predicted (``DIFFERENCE_SIGN``): they add up to the arrival difference."""
     thesis_cruise = glider["predicted_cruise_loss_thesis_m"]
     straight = glider["planned_arc_m"] * turn_aware.straight_loss_per_metre()
     causes = {
-        "glide ratio (planned against the measured polar)": straight - thesis_cruise,
-        "turning sink": glider["predicted_cruise_loss_turn_aware_m"] - straight,
-        "lift and sink met en route": -glider["lift_en_route_m"],
-        "thermal gains (achieved against planned)": -sum(t["achieved_gain_m"] - t["planned_gain_m"]
-                                                          for t in glider["thermals"]),
+        "glide ratio (planned against the measured polar)": thesis_cruise - straight,
+        "turning sink": straight - glider["predicted_cruise_loss_turn_aware_m"],
+        "lift and sink met en route": glider["lift_en_route_m"],
+        "thermal gains (achieved against planned)": sum(t["achieved_gain_m"] - t["planned_gain_m"]
+                                                         for t in glider["thermals"]),
     }
-    explained = glider["predicted_height_loss_m"] + sum(causes.values())
-    causes["wind" if wind else "tracking and the rest"] = glider["flown_height_loss_m"] - explained
+    difference = glider["final_height_m"] - glider["predicted_arrival_height_m"]
+    causes["wind" if wind else "tracking and the rest"] = difference - sum(causes.values())
     dominant = max(causes, key=lambda k: abs(causes[k]))
     margin = glider["final_height_m"] - scenario.planner.reserve_m
     held = glider["outcome"] == "goal" and margin >= 0
     text = (f"{'held' if held else 'did NOT hold'}: {glider['outcome']}, arrival {glider['final_height_m']:.1f} m "
-            f"({margin:+.1f} m against the {scenario.planner.reserve_m:.0f} m reserve); the largest cause of the "
-            f"difference from the thesis prediction is {dominant} ({causes[dominant]:+.1f} m)")
+            f"({margin:+.1f} m against the {scenario.planner.reserve_m:.0f} m reserve) where the thesis model "
+            f"predicted {glider['predicted_arrival_height_m']:.1f} m (flown - predicted {difference:+.1f} m); the "
+            f"largest cause is {dominant} ({causes[dominant]:+.1f} m)")
     return text, causes
 
 
@@ -279,7 +281,7 @@ THERMAL_COLUMNS = [("id", "thermal", "{}"), ("planned_gain_m", "planned gain m",
                    ("predicted_time_s", "predicted circling s", "{:.1f}")]
 HEIGHT_COLUMNS = [("leg", "leg", "{}"), ("airspeed", "airspeed m/s", "{:.1f}"), ("pred_time", "predicted s", "{:.0f}"),
                   ("time", "flown s", "{:.0f}"), ("pred_loss", "predicted loss m", "{:.1f}"),
-                  ("loss", "flown loss m", "{:.1f}"), ("diff", "predicted - flown m", "{:+.1f}"),
+                  ("loss", "flown loss m", "{:.1f}"), ("diff", "flown - predicted m", "{:+.1f}"),
                   ("pred_lift", "predicted lift m", "{:.1f}"), ("lift", "lift met m", "{:.1f}")]
 ARRIVAL_COLUMNS = [("id", "glider", "{}"), ("start", "start m", "{:.1f}"), ("predicted", "predicted arrival m", "{:.1f}"),
                    ("flown", "flown arrival m", "{:.1f}"), ("difference", "flown - predicted m", "{:+.1f}"),
@@ -575,7 +577,8 @@ SUMMARY_COLUMNS = [("id", "glider", "{}"), ("outcome", "outcome", "{}"), ("thesi
 def _intro(scenario: Scenario, summary: dict) -> str:
     return (f"Scenario {scenario.name}, aircraft {summary['aircraft']}, seed {summary['seed']}. Cruise = all but "
             f"circling in thermals; the models predict the air-relative loss (flown loss plus the lift met on the "
-            f"way). Planned glide ratio {scenario.planner.glide_ratio:.1f}, cruise {scenario.planner.cruise_speed_mps:.1f} m/s.")
+            f"way). Planned glide ratio {scenario.planner.glide_ratio:.1f}, cruise {scenario.planner.cruise_speed_mps:.1f} m/s. "
+            + DIFFERENCE_SIGN)
 
 
 CRUISE_NOTE = ("Cruise losses against the still-air models: air-relative (the flown loss plus the lift met), which "
@@ -616,7 +619,7 @@ def _markdown(scenario: Scenario, summary: dict, sections: list[dict]) -> str:
                     _md_table(s["heights"], HEIGHT_COLUMNS), ""]
         out += ["### Legs (cruise models, air-relative)", "", _md_table(s["legs"], LEG_COLUMNS), "",
                 "### Thermals", "", _md_table(s["thermals"], THERMAL_COLUMNS) if s["thermals"] else "none", "",
-                f"### Causes of the difference from the {_reference(s)} (m of height)", "",
+                f"### Causes of the difference from the {_reference(s)} (flown - predicted, m of height)", "",
                 "\n".join(f"- {k}: {v:+.1f}" for k, v in s["causes"].items()), ""]
     return "\n".join(out)
 
@@ -666,5 +669,6 @@ def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dic
                       _html_table(s["heights"], HEIGHT_COLUMNS)]
         parts += ["<h3>Legs (cruise models, air-relative)</h3>", _html_table(s["legs"], LEG_COLUMNS),
                   "<h3>Thermals</h3>", _html_table(s["thermals"], THERMAL_COLUMNS) if s["thermals"] else "<p>none</p>",
-                  f"<h3>Causes of the difference from the {_reference(s)} (m of height)</h3>", f"<ul>{causes}</ul>"]
+                  f"<h3>Causes of the difference from the {_reference(s)} (flown - predicted, m of height)</h3>",
+                  f"<ul>{causes}</ul>"]
     return page_html.page(f"Energy report: {scenario.name}", parts)

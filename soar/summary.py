@@ -1,4 +1,7 @@
-"""summary.json: per glider, what the plan predicted and what the physics did."""
+"""summary.json: per glider, what the plan predicted and what the physics did.
+
+Sign: every difference between plan and flight, here, in the reports and in the batch's results, is flown -
+predicted in metres of height (``DIFFERENCE_SIGN``)."""
 from __future__ import annotations
 
 import json
@@ -8,18 +11,27 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.air import ThermalField
-from planner.aircraft import load_polar
-from planner.energy import PlanEnergyModel, TurnAwareModel
-from planner.plans import GliderVisits, Plan, finite_or_null
-from planner.prediction import height_profile, predicted_arrival_height
-from planner.routes import GliderRoute
-from planner.scenario import Scenario
+from planner import (
+    GliderRoute,
+    GliderVisits,
+    Plan,
+    PlanEnergyModel,
+    Scenario,
+    ThermalField,
+    TurnAwareModel,
+    finite_or_null,
+    height_profile,
+    load_polar,
+    predicted_arrival_height,
+)
 from sim.flight import GliderFlight
 from sim.modes import Mode
 from sim.records import cruise_steps, height_budget
 from sim.thermalling import ThermalVisit
 
+DIFFERENCE_SIGN = ("Every difference between plan and flight is flown - predicted, in metres of height: positive when "
+                   "the glider ended higher, or lost less height, than the plan predicted (a model's error in per cent, "
+                   "its predicted loss less the flown loss over the flown loss, has the same sign).")
 SETTLE_S = 10.0       # the airspeed error is judged this long after each change of leg or mode (a new target speed)
 
 
@@ -165,13 +177,13 @@ def write_summary(summary: dict, path: str | Path) -> Path:
 
 
 def summary_table(summary: dict) -> list[str]:
-    lines = [f"{'glider':>8} {'outcome':>11} {'planned m':>10} {'flown m':>9} {'pred. arr.':>10} {'arrival':>8} "
-             f"{'IPs':>5} {'xtrack rms/max':>15} {'sim s':>7} {'wall s':>7}"]
+    lines = [f"{'glider':>8} {'outcome':>11} {'planned m':>10} {'flown m':>9} {'pred. arr. m':>12} {'arrival m':>9} "
+             f"{'IPs':>5} {'xtrack rms/max m':>17} {'sim s':>7} {'wall s':>7}"]
     for g in summary["gliders"]:
         reached, missed = len(g["interest_points_reached"]), len(g["interest_points_missed"])
         lines.append(f"{g['id']:>8} {g['outcome']:>11} {g['planned_arc_m']:10.1f} {g['flown_distance_m']:9.1f} "
-                     f"{g['predicted_arrival_height_m']:10.1f} {g['final_height_m']:8.1f} {f'{reached}/{reached + missed}':>5} "
-                     f"{g['cross_track_rms_m']:7.2f}/{g['cross_track_max_m']:<7.2f} {g['sim_time_s']:7.1f} "
+                     f"{g['predicted_arrival_height_m']:12.1f} {g['final_height_m']:9.1f} {f'{reached}/{reached + missed}':>5} "
+                     f"{g['cross_track_rms_m']:8.2f}/{g['cross_track_max_m']:<8.2f} {g['sim_time_s']:7.1f} "
                      f"{g['wall_time_s']:7.2f}")
         if g["outcome"] != "goal":
             lines.append(f"{'':>8} {g['outcome_detail']}")
