@@ -119,6 +119,20 @@ def test_soar_check_says_complete(run, capsys):
     assert "flight.mcap: complete" in text and "flight.rrd: complete" in text
 
 
+def test_soar_check_finds_zeros_written_into_the_middle_of_the_mcap(run, tmp_path, capsys):
+    out = shutil.copytree(run[0], tmp_path / "damaged")
+    mcap = out / "flight.mcap"
+    data = bytearray(mcap.read_bytes())
+    middle = len(data) // 2
+    data[middle:middle + 64] = bytes(64)
+    mcap.write_bytes(bytes(data))
+    assert main(["check", str(out)]) == 1
+    text = capsys.readouterr().out
+    assert "flight.mcap: DAMAGED" in text, text
+    assert main(["report", str(out)]) == 1            # the report finds it too
+    capsys.readouterr()
+
+
 def _start_flight(out: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "soar", "fly", str(RUNS / "thesis" / "s1.toml"), "-o",
                              str(out), "--rerun", "off"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)

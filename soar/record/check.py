@@ -104,11 +104,27 @@ def read_messages(path: Path, wanted=lambda topic: True) -> tuple[list[tuple[str
     return messages, attachments, False
 
 
-def inspect_mcap(path: Path) -> dict:
+def damage(path: Path) -> str | None:
+    """What is wrong inside an MCAP that has its summary and footer (None when nothing): every record read in turn,
+    each chunk decompressed and its CRC checked, as the reader's ``validate_crcs`` does."""
     try:
-        return read_complete(path)
+        with open(path, "rb") as f:
+            for _ in StreamReader(f, skip_magic=False, validate_crcs=True).records:
+                pass
+    except Exception as exc:     # a CRC mismatch, a zstd frame that does not decompress, a record cut short...
+        return f"{type(exc).__name__}: {' '.join(str(exc).split())[:120]}"
+    return None
+
+
+def inspect_mcap(path: Path) -> dict:
+    """Counts, time range and state of an MCAP: complete, damaged (a chunk that fails its CRC or does not read)
+    with what was recovered before the damage, or torn (no summary/footer) with what precedes the tear."""
+    try:
+        info = read_complete(path)
     except Exception:            # a torn file fails in several ways inside the reader; recovery decides
         return recover(path)
+    problem = damage(path)
+    return info if problem is None else {**recover(path), "damage": problem}
 
 
 def _json_state(path: Path) -> str | None:
@@ -151,7 +167,9 @@ def check_run(folder: str | Path) -> tuple[list[str], bool]:
     if mcap.exists():
         info = inspect_mcap(mcap)
         ok &= info["complete"]
-        state = "complete" if info["complete"] else "INCOMPLETE (no summary/footer: recovered up to the last complete chunk)"
+        state = ("complete" if info["complete"] else
+                 f"DAMAGED ({info['damage']}: recovered up to the damaged chunk)" if "damage" in info else
+                 "INCOMPLETE (no summary/footer: recovered up to the last complete chunk)")
         lines.append(f"flight.mcap: {state}, {info['messages']} messages up to t = {info['end_s']:.1f} s")
         lines += [f"  {topic}: {count}" for topic, count in sorted(info["counts"].items())]
     else:
@@ -162,6 +180,9 @@ def check_run(folder: str | Path) -> tuple[list[str], bool]:
         state, complete = _rrd_state(rrd)
         ok &= complete
         lines.append(f"flight.rrd: {state}")
+    for torn in sorted(folder.glob(".partial-*")):        # a file being written when the run was stopped
+        lines.append(f"{torn.name}: left by a run stopped while writing {torn.name.removeprefix('.partial-')} "
+                     "(half written; safe to remove)")
     return lines, ok
 
 
