@@ -96,14 +96,15 @@ def leg_rows(scenario: Scenario, route: GliderRoute, track: dict, turn_aware: Tu
         flown, lift = height_budget(track, step)
         air = flown + lift
         thesis, turning = planned.arc_length_m / glide, turn_aware.leg_loss(planned.curve)
-        on_leg = (leg == j) & (mode != Mode.THERMAL)
+        cross = np.abs(track["cross_track_m"][(leg == j) & (mode != Mode.THERMAL)])
+        cross = cross[np.isfinite(cross)]         # NaN while circling, and at a rejoin's first record
         out.append({
             "leg": f"{planned.start_id} → {planned.end_id}", "straight_m": planned.straight_line_m,
             "planned_m": planned.arc_length_m, "flown_m": float(np.sum(np.abs(np.diff(xy))[step])),
             "thesis_m": thesis, "turn_aware_m": turning, "flown_loss_m": flown, "lift_m": lift, "air_loss_m": air,
             "thesis_err_m": thesis - air, "thesis_err_pct": percent_error(thesis, air),
             "turn_err_m": turning - air, "turn_err_pct": percent_error(turning, air),
-            "xtrack_max_m": float(np.nanmax(np.abs(track["cross_track_m"][on_leg]))) if on_leg.any() else 0.0,
+            "xtrack_max_m": float(cross.max()) if len(cross) else None,
             "time_s": float(np.sum(np.diff(t)[step]))})
     return out
 

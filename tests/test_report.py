@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import shutil
 from html.parser import HTMLParser
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from soar.cli import main
 from soar.report import read_states
 from soar.tracks import read_tracks
 
+ROOT = Path(__file__).resolve().parent.parent
 VOID = {"meta", "img", "br", "hr", "link", "input"}
 
 
@@ -104,3 +106,40 @@ def test_turn_aware_model_reproduces_the_measured_turn_table():
         for point in polar["straight"]:
             model = TurnAwareModel(polar, point["speed_mps"])
             assert float(model.sink(0.0)) == pytest.approx(point["sink_mps"], rel=1e-9)
+
+
+@pytest.mark.flight
+def test_a_flight_with_thermals_and_its_report_give_no_runtime_warning(tmp_path):
+    import subprocess
+    import sys
+
+    flown = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-m", "soar", "fly",
+                            str(ROOT / "runs" / "demo.toml"), "-o", str(tmp_path / "run"), "--rerun", "off"],
+                           capture_output=True, text=True, timeout=300)
+    assert flown.returncode == 0 and flown.stderr == "", flown.stderr
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["gliders"][0]["thermals"]
+
+
+@pytest.mark.flight
+def test_a_leg_flown_all_in_rejoin_has_no_cross_track_and_no_warning(s1_run):
+    """A replan at a thermal's exit leaves the initial plan's next leg one rejoining record, whose cross-track error
+    is NaN (no projection yet): that leg gets no maximum, and no warning."""
+    import warnings
+
+    from planner.plans import read_plan
+    from planner.scenario import load_scenario
+    from sim.modes import Mode
+    from soar.report import leg_rows
+
+    scenario = load_scenario(ROOT / "runs" / "thesis" / "s1.toml")
+    plan = read_plan(s1_run / "plan.json")
+    track = read_tracks(s1_run / "tracks.npz")["g1"]
+    assert (track["mode"] == Mode.REJOIN).any()
+    up_to_replan = (track["mode"] != Mode.CRUISE) & ~np.isfinite(track["cross_track_m"])
+    rejoining = {key: values[up_to_replan] for key, values in track.items()}
+    turn_aware = TurnAwareModel(load_polar(scenario.aircraft), scenario.planner.cruise_speed_mps)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        rows = leg_rows(scenario, plan.route("g1"), rejoining, turn_aware)
+    rejoined = {int(j) for j in np.unique(rejoining["leg"][rejoining["mode"] == Mode.REJOIN])}
+    assert rejoined and all(rows[j]["xtrack_max_m"] is None for j in rejoined)
