@@ -3,9 +3,12 @@ CLI's one-line error and exit code, not a traceback (a reviewer runs ``bench/fli
 seen)."""
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 ONE_THERMAL = (ROOT / "runs" / "checks" / "one_thermal.toml").read_text()
@@ -39,3 +42,63 @@ def test_a_mission_that_cannot_reach_its_goal_is_reported_infeasible(tmp_path):
     run = flight_bench(path)
     assert run.returncode == 3 and run.stderr.startswith("infeasible: ") and "g1" in run.stderr
     assert "Traceback" not in run.stderr
+
+
+def table_rows(text: str, heading: str) -> dict[str, dict[str, str]]:
+    """The rows of the markdown table after ``heading`` in a bench's output, by their first cell, each by column."""
+    lines = text[text.index(heading):].splitlines()
+    start = next(k for k, line in enumerate(lines) if line.startswith("| "))
+    header = [cell.strip() for cell in lines[start].strip("|").split("|")]
+    rows = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("| "):
+            break
+        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        rows[cells[0]] = dict(zip(header, cells))
+    return rows
+
+
+def count(cell: str) -> int:
+    return int(cell.split()[0])
+
+
+@pytest.mark.slow
+@pytest.mark.flight
+def test_the_robustness_bench_flies_each_way_and_its_counts_add_up(tmp_path):
+    from soar.formats.cup import load_scenario
+
+    sweep_text = (ROOT / "runs" / "sweeps" / "forecast-errors.toml").read_text()
+    sweep = tmp_path / "tiny.toml"
+    sweep.write_text(changed(sweep_text, ("samples = 10", "samples = 1"),
+                             ('scenarios = ["../thesis/s1.toml", "../thesis/s2.toml", "../thesis/s3.toml"]',
+                              f'scenarios = ["{ROOT / "runs" / "thesis" / "s1.toml"}"]')))
+    run = subprocess.run([sys.executable, str(ROOT / "bench" / "robustness.py"), "--sweep", str(sweep), "-o",
+                          str(tmp_path / "runs")], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert run.stderr == ""                                    # no progress lines when not on a terminal
+    ways = ("replanning off", "replanning alone", "replanning, shared map", "hindsight plan (actual air, replanning off)")
+    everything = table_rows(run.stdout, "All runs:")
+    feasible_runs, excluded = map(int, re.search(r"feasible plan in hindsight \((\d+); excluded: (\d+) runs",
+                                                  run.stdout).groups())
+    assert feasible_runs + excluded == 1
+    feasible = table_rows(run.stdout, "Runs with a feasible plan")
+    for table, runs in ((everything, 1), (feasible, feasible_runs)):
+        assert list(table) == list(ways)
+        for row in table.values():
+            assert count(row["runs"]) == runs
+            flown = runs - count(row["runs infeasible"]) - count(row["runs failed"])
+            assert count(row["gliders"]) == 2 * flown              # s1 has two gliders
+            assert count(row["gliders"]) == sum(count(row[k]) for k in ("at goal", "at a field", "lost", "other"))
+    assert count(everything["replanning off"]["replans"]) == 0 == count(everything[ways[3]]["replans"])
+    risk = table_rows(run.stdout, "Risk picture:")
+    assert list(risk) == list(ways)
+    for way, row in everything.items():
+        if count(row["gliders"]):
+            assert risk[way]["goal rate"] == f"{count(row['at goal']) / count(row['gliders']):.0%}"
+
+    derived = load_scenario(next((tmp_path / "runs").glob("*-noreplan-s000-*/scenario.toml")))
+    hindsight = load_scenario(next((tmp_path / "runs").glob("*-hindsight-s000-*/scenario.toml")))
+    actual = {t.id: (t.at, t.strength_mps) for t in derived.actual_air.thermals}
+    assert actual != {t.id: (t.at, t.strength_mps) for t in derived.thermals}    # the sweep's errors were drawn
+    assert {t.id: (t.at, t.strength_mps) for t in hindsight.thermals} == actual
+    assert hindsight.environment.wind_mps == derived.actual_air.environment.wind_mps and hindsight.actual is None
