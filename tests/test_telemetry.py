@@ -133,6 +133,29 @@ def test_soar_check_finds_zeros_written_into_the_middle_of_the_mcap(run, tmp_pat
     capsys.readouterr()
 
 
+def test_the_mcap_and_the_igc_files_share_one_clock(run):
+    """The flight's t = 0 is noon UTC of the IGC files' date on the MCAP's clock as well (log times and the
+    messages' own time stamps, ns since the Unix epoch): the IGC's first fix and the MCAP's state at that second
+    have the same time."""
+    import datetime
+
+    from soar.formats.igc import read_igc
+
+    out, _, _ = run
+    first_fix = read_igc(out / "igc" / "g1.igc")["fix_records"][1][0]["datetime"].replace(tzinfo=datetime.timezone.utc)
+    noon = datetime.datetime.combine(first_fix.date(), datetime.time(12), tzinfo=datetime.timezone.utc)
+    with open(out / "flight.mcap", "rb") as f:
+        assert make_reader(f).get_summary().statistics.message_start_time == int(noon.timestamp()) * 10 ** 9
+    states = messages(out / "flight.mcap", "/glider/g1/state")
+    fix_s = (first_fix - noon).total_seconds()
+    _, log_time, state = min(states, key=lambda m: abs(m[2]["t"] - fix_s))
+    assert log_time == pytest.approx(int(first_fix.timestamp()) * 10 ** 9, abs=1e6)        # within a millisecond
+    pose = messages(out / "flight.mcap", "/glider/g1/pose")[states.index((_, log_time, state))][2]
+    assert pose["timestamp"]["sec"] * 10 ** 9 + pose["timestamp"]["nsec"] == log_time
+    scene = messages(out / "flight.mcap", "/plan")[0][2]
+    assert scene["entities"][0]["lifetime"] == {"sec": 0, "nsec": 0}          # a duration: 0 is for ever
+
+
 def _start_flight(out: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "soar", "fly", str(RUNS / "thesis" / "s1.toml"), "-o",
                              str(out), "--rerun", "off"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)

@@ -14,6 +14,8 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 
+from soar.record.mcap_log import flight_time
+
 
 def json_decoder_factory():
     from mcap.decoder import DecoderFactory
@@ -35,7 +37,7 @@ def read_complete(path: Path) -> dict:
         stats = summary.statistics
         counts = {channels[k]: v for k, v in stats.channel_message_counts.items()}
         return {"complete": True, "counts": counts, "messages": stats.message_count,
-                "start_s": stats.message_start_time / 1e9, "end_s": stats.message_end_time / 1e9}
+                "start_s": flight_time(stats.message_start_time), "end_s": flight_time(stats.message_end_time)}
 
 
 def stream_records(path: Path):
@@ -61,14 +63,15 @@ def recover(path: Path) -> dict:
     """Everything readable up to the last complete record of a torn MCAP."""
     topics: dict[int, str] = {}
     counts: Counter = Counter()
-    last = 0
+    last = None
     for record in stream_records(path):
         if isinstance(record, Channel):
             topics[record.id] = record.topic
         elif isinstance(record, Message):
             counts[topics.get(record.channel_id, str(record.channel_id))] += 1
-            last = max(last, record.log_time)
-    return {"complete": False, "counts": dict(counts), "messages": sum(counts.values()), "end_s": last / 1e9}
+            last = record.log_time if last is None else max(last, record.log_time)
+    end_s = flight_time(last) if last is not None else 0.0
+    return {"complete": False, "counts": dict(counts), "messages": sum(counts.values()), "end_s": end_s}
 
 
 def read_messages(path: Path, wanted=lambda topic: True) -> tuple[list[tuple[str, dict]], list, bool]:

@@ -6,10 +6,16 @@ difference), ``pose`` (foxglove.PoseInFrame), ``tf`` (foxglove.FrameTransform wo
 (foxglove.LocationFix) and ``events`` (foxglove.Log); ``/plan`` (foxglove.SceneUpdate: routes, thermals,
 interest points). Metadata: scenario, seed, versions, aircraft; attachments: the scenario file and plan.json.
 Chunks are small (CHUNK_BYTES) so that a run killed mid-write loses little: see ``soar.record.check``.
+
+Clock: log and publish times and the messages' time stamps are ns since the Unix epoch, the flight's t = 0 being
+EPOCH_NS, the IGC files' date at their start time (2000-01-01 12:00 UTC): the simulator has no clock, an IGC file
+needs a date, and one epoch for both lets a viewer line the two up (the Unix epoch itself would make the IGC's
+two-digit year 70 and every flight start at 1970).
 """
 from __future__ import annotations
 
 import contextlib
+import datetime
 import math
 import struct
 from importlib.metadata import version
@@ -24,6 +30,7 @@ from mcap.writer import CompressionType, Writer
 from planner import Plan, plan_json
 from sim.modes import Mode
 from sim.records import FlightRecord
+from soar.formats.igc import DEFAULT_DATE, DEFAULT_START_TIME_S
 from soar.record import signals_deferred
 from soar.record.common import PlannedHeight, event_text, planned_route_3d, route_samples, thermal_cylinder
 from soar.record.schemas import SCHEMAS, schema_bytes
@@ -34,6 +41,9 @@ RECORD_TOPICS = (("state", "coopsoar.GliderState"), ("energy", "coopsoar.Energy"
 MODE_NAMES = {mode.value: mode.name.lower() for mode in Mode}
 NO_COVARIANCE = [0.0] * 9
 LOG_LEVEL = {"landed_out": 4, "diverged": 5, "timeout": 4, "interest_point_missed": 3}
+EPOCH_NS = (int(datetime.datetime.combine(DEFAULT_DATE, datetime.time(), tzinfo=datetime.timezone.utc).timestamp())
+            + int(DEFAULT_START_TIME_S)) * 1_000_000_000          # the flight's t = 0, as in the IGC files
+FOREVER = {"sec": 0, "nsec": 0}                                   # a scene entity's lifetime: never expires
 
 
 def _widen_span(record, first: bool, time_ns: int) -> None:
@@ -100,7 +110,13 @@ class MessageAppender:
 
 
 def ns(t: float) -> int:
-    return int(round(t * 1e9))
+    """The MCAP time of the flight's time ``t`` (s)."""
+    return EPOCH_NS + int(round(t * 1e9))
+
+
+def flight_time(log_time_ns: int) -> float:
+    """The flight's time (s) of an MCAP time."""
+    return (log_time_ns - EPOCH_NS) / 1e9
 
 
 def stamp(t: float) -> dict:
@@ -162,7 +178,7 @@ class McapRecorder:
             "gliders": ",".join(g.id for g in scenario.gliders)})
         for name, data, media in ((Path(scenario_file).name, Path(scenario_file).read_bytes(), "application/toml"),
                                   ("plan.json", plan_json(plan).encode(), "application/json")):
-            self.writer.add_attachment(create_time=0, log_time=0, name=name, media_type=media, data=data)
+            self.writer.add_attachment(create_time=ns(0.0), log_time=ns(0.0), name=name, media_type=media, data=data)
 
     def _scene(self, scenario, plan: Plan, air) -> None:
         """Routes (line strips at the planned heights), thermal cylinders and interest-point cubes."""
@@ -170,21 +186,21 @@ class McapRecorder:
         for g in plan.routes.gliders:
             points = _route_points(g, self.planned)
             entities.append({"timestamp": stamp(0), "frame_id": "world", "id": f"route/{g.id}",
-                             "lifetime": stamp(0), "frame_locked": False, "metadata": [],
+                             "lifetime": FOREVER, "frame_locked": False, "metadata": [],
                              "lines": [{"type": 0, "pose": _identity(), "thickness": 2.0, "scale_invariant": True,
                                         "points": points, "color": {"r": 0.1, "g": 0.4, "b": 0.9, "a": 1.0},
                                         "colors": [], "indices": []}]})
         for t in air.thermals:
             top, radius = thermal_cylinder(t)
             entities.append({"timestamp": stamp(0), "frame_id": "world", "id": f"thermal/{t.id}",
-                             "lifetime": stamp(0), "frame_locked": False, "metadata": [],
+                             "lifetime": FOREVER, "frame_locked": False, "metadata": [],
                              "cylinders": [{"pose": {"position": {"x": t.at[0], "y": t.at[1], "z": top / 2},
                                                      "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}},
                                             "size": {"x": 2 * radius, "y": 2 * radius, "z": top}, "bottom_scale": 1.0,
                                             "top_scale": 1.0, "color": {"r": 1.0, "g": 0.5, "b": 0.0, "a": 0.25}}]})
         for p in scenario.interest_points:
             entities.append({"timestamp": stamp(0), "frame_id": "world", "id": f"interest_point/{p.id}",
-                             "lifetime": stamp(0), "frame_locked": False, "metadata": [],
+                             "lifetime": FOREVER, "frame_locked": False, "metadata": [],
                              "cubes": [{"pose": {"position": {"x": p.at[0], "y": p.at[1], "z": 5.0},
                                                  "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}},
                                         "size": {"x": 10.0, "y": 10.0, "z": 10.0},
@@ -235,7 +251,7 @@ class McapRecorder:
         heights its own prediction gives, or at ground level without one)."""
         points = [{"x": z.real, "y": z.imag, "z": h} for z, h in route_samples(route)]
         self._write("/plan", "foxglove.SceneUpdate", t, {"deletions": [], "entities": [{
-            "timestamp": stamp(t), "frame_id": "world", "id": f"route/{glider}", "lifetime": stamp(0),
+            "timestamp": stamp(t), "frame_id": "world", "id": f"route/{glider}", "lifetime": FOREVER,
             "frame_locked": False, "metadata": [{"key": "plan", "value": f"plans/{version:03d}.json"}],
             "lines": [{"type": 0, "pose": _identity(), "thickness": 2.0, "scale_invariant": True, "points": points,
                        "color": {"r": 0.1, "g": 0.4, "b": 0.9, "a": 1.0}, "colors": [], "indices": []}]}]})
