@@ -70,6 +70,22 @@ class GlidePolar:
         return float(self._speeds[int(np.argmax(ratio))])
 
 
+    def final_glide(self, track: complex, wind: complex) -> tuple[float, float]:
+        """(height m, airspeed m/s) of a straight final glide along ``track`` (from here to there, m) in ``wind``
+        (m/s, the air's motion): at the speed to fly for the wind's components along and across the track, the
+        height is the distance times sink over ground speed; infinite when the wind beats every speed."""
+        distance = abs(track)
+        if distance == 0.0:
+            return 0.0, self.best_glide_speed_mps
+        along = track / distance
+        tailwind, crosswind = (wind * along.conjugate()).real, (wind * along.conjugate()).imag
+        airspeed = self.speed_to_fly(tailwind, crosswind)
+        ground = tailwind + math.sqrt(max(airspeed ** 2 - crosswind ** 2, 0.0))
+        if ground <= 0.0:
+            return math.inf, airspeed
+        return distance * float(self.sink(airspeed, 0.0)) / ground, airspeed
+
+
 def interp_float(x: float, xs: list[float], ys: list[float]) -> float:
     """``np.interp(x, xs, ys)`` for one float and a finite table of floats, xs increasing, bit for bit: its one-
     point table, its clamping to the end values, its exact hit on a sample, its formula slope * (x - xs[j]) +

@@ -1,12 +1,13 @@
 """The autopilot: what one glider decides, from what its sensors read, a navigation tick at a time. No physics
 and no JSBSim here: it is given a :class:`sim.sensors.Reading` and returns the path ahead and the airspeed to fly
-(``tick``), and an airframe (``sim.airframe``: JSBSim, or the point-mass model that tests its decisions in
-milliseconds) flies them.
+(``tick``), and an airframe (``sim.airframe``: JSBSim, or the point-mass model that tests its decisions in a
+fraction of the time) flies them.
 
 It follows its route (the nearest point, ``sim.route``), circles thermal waypoints (``sim.thermalling``) in the
-modes of ``sim.modes``, and, in a team that replans (``sim.replanning``), reports what it learns of the air and
-takes the new routes it is given. What it does is told to the flight log through ``events`` (a callable taking an
-event dict); the thermals it visited are ``visits``.
+modes of ``sim.modes``, searches and lands out by the rules of ``sim.tactics``, and, in a team that replans
+(``sim.replanning``), reports what it learns of the air and takes the new routes it is given. What it does is
+told to the flight log through ``events`` (a callable taking an event dict); the thermals it visited are
+``visits``.
 """
 from __future__ import annotations
 
@@ -22,7 +23,6 @@ from planner import (
     ThermalField,
     column_centre,
     compass_deg,
-    height_of_range,
     height_profile,
     planned_gain,
 )
@@ -32,18 +32,24 @@ from sim.params import AircraftParams
 from sim.replanning import CRUISE_LIFT_MPS, SHORT_REASONS, GliderNow, Observation, lift_report, observation_of
 from sim.route import Projection, RouteTracker
 from sim.sensors import Reading, Sensors
+from sim.tactics import SafeLanding, Tactics
 from sim.thermalling import Circling, ThermalForecast, ThermalVisit
+
+TACTICS_EVERY_S = 1.0          # how often a glider on its route asks whether it must land out
 
 
 class Autopilot:
     """One glider's decisions. It knows the forecast (``forecast``: what the planner saw) and what ``sensors``
-    read; ``team`` is the replanner when the team replans (None: the glider flies its plan alone)."""
+    read; ``tactics`` its rules (``sim.tactics``); ``team`` is the replanner when the team replans (None: the glider
+    flies its plan alone)."""
 
     def __init__(self, scenario: Scenario, glider: Glider, route: GliderRoute, params: AircraftParams,
-                 sensors: Sensors, best_glide_ratio: float, tick_s: float, events: Callable[[dict], None],
+                 sensors: Sensors, tactics: Tactics, tick_s: float, events: Callable[[dict], None],
                  forecast: ThermalField | None = None, rejoin_tolerance_m: float = 5.0):
         self.scenario, self.glider, self.params, self.sensors = scenario, glider, params, sensors
-        self.best_glide_ratio, self.tick_s, self.events = best_glide_ratio, tick_s, events
+        self.tactics, self.tick_s, self.events = tactics, tick_s, events
+        self.landing: SafeLanding | None = None               # the field it is landing at (mode LAND)
+        self._next_tactics_t = TACTICS_EVERY_S
         self.rejoin_tolerance_m = rejoin_tolerance_m
         self.team = None                                       # set by the flight when the team replans
         self.observations: list[Observation] = []             # for the replanner, taken at each poll
@@ -93,8 +99,11 @@ class Autopilot:
         self.reading = reading
         if self.mode is Mode.THERMAL:
             path, self.projection = self._thermal_guidance(reading), None
+        elif self.mode is Mode.LAND:
+            return self._landing_guidance(reading)
         else:
             path, self.projection = self._route_guidance(reading)
+            self._consider_landing_out(reading)
         return path, self.speed if self.mode is Mode.THERMAL else self.leg_airspeeds[self.leg]
 
     def _route_guidance(self, reading: Reading) -> tuple[PathAhead, Projection]:
@@ -136,6 +145,45 @@ class Autopilot:
                 self.observations.append(lift_report(self.id, self._lift_reports, reading.t, at, height, peak,
                                                      reading.wind, self.known))
 
+    # --- landing out -------------------------------------------------------------------------------------
+    def _consider_landing_out(self, reading: Reading) -> None:
+        """Once a second on the route: when neither the goal nor a thermal ahead is in reach, land at the best
+        field in reach (``Tactics.outlanding``)."""
+        if reading.t < self._next_tactics_t or not self.tactics.fields:
+            return
+        self._next_tactics_t = reading.t + TACTICS_EVERY_S
+        ahead = {leg.end_id for leg in self.legs[self.leg:]}
+        thermals = [complex(*t.at) for t in self.known.thermals if t.id in ahead]
+        field = self.tactics.outlanding(reading.position, reading.height_m, reading.wind, thermals)
+        if field is not None:
+            self.land_at(field, reading, "neither the goal nor a thermal ahead is in reach")
+
+    def land_at(self, field: SafeLanding, reading: Reading, reason: str) -> None:
+        """Divert to a landing field and land there."""
+        self.landing, self.projection = field, None
+        self.modes.go(Mode.LAND)
+        reach = self.tactics.reach(field, reading.position, reading.height_m, reading.wind)
+        self.events({"t": reading.t, "type": "diverted", "field": field.id, "height_m": reading.height_m,
+                     "margin_m": reach.margin_m, "reason": reason})
+
+    def _landing_guidance(self, reading: Reading) -> tuple[PathAhead, float]:
+        """Straight to the field at the speed to fly for the wind, then around its centre inside its circle."""
+        field = self.landing
+        track = field.at - reading.position
+        airspeed = self.tactics.polar.final_glide(track, reading.wind)[1]
+        if abs(track) > 0.5 * field.radius_m:
+            return PathAhead(track / abs(track), 0.0, 0.0, 0j, self.bank_limit), airspeed
+        tangent, curvature, cross = circle_geometry(reading.position, field.at, 0.5 * field.radius_m)
+        return PathAhead(tangent, curvature, cross, 0j, self.bank_limit), airspeed
+
+    def nearest_field_in_reach(self) -> SafeLanding | None:
+        """The field in reach above the ground with the most height to spare (None: none), for the replanner's
+        landing when no plan brings the glider home."""
+        r, tactics = self.reading, self.tactics
+        reaches = [tactics.reach(f, r.position, r.height_m, r.wind) for f in tactics.fields]
+        reachable = [x for x in reaches if x.margin_m + tactics.reserve_m >= 0.0]
+        return max(reachable, key=lambda x: x.margin_m).landing if reachable else None
+
     # --- thermals ------------------------------------------------------------------------------------
     def _thermal_guidance(self, reading: Reading) -> PathAhead:
         """Circle the estimated centre (or fly the search spiral) relative to the centre's own motion."""
@@ -163,16 +211,10 @@ class Autopilot:
         self.events({"t": reading.t, "type": "thermal_entered", "id": thermal_id, "height_m": reading.height_m})
 
     def _search_floor(self, thermal_id: str) -> float:
-        """With a team that replans, the height a search for a thermal must not go below: enough to glide at the
-        polar's best ratio (still air) to the goal or to the nearest other thermal believed in, plus the reserve.
-        Below it a search only buys a land-out, above it the replan after ``not_found`` still has a way on.
-        Without replanning the route needs this thermal, and the search goes on to its end."""
-        if self.team is None:
-            return -math.inf
-        here = self.reading.position
-        ways_on = [complex(*self.glider.goal)] + [complex(*t.at) for t in self.known.thermals if t.id != thermal_id]
-        return height_of_range(min(abs(w - here) for w in ways_on), self.scenario.planner.reserve_m,
-                               self.best_glide_ratio)
+        """The height a search for the thermal must not go below (``Tactics.search_floor``): where the best safe
+        landing stops being in final-glide reach with the reserve, or the reserve when none is in reach."""
+        r = self.reading
+        return self.tactics.search_floor(r.position, r.height_m, r.wind)
 
     def _forecast_of(self, thermal_id: str) -> ThermalForecast:
         """What the autopilot believes of a thermal (the forecast, or the map of the last replan): its foot, rise
@@ -205,8 +247,8 @@ class Autopilot:
     # --- what the replanner asks (sim.replanning) --------------------------------------------------------
     @property
     def gliding(self) -> bool:
-        """Not circling, and flying: a glider that can take a new route now."""
-        return self.mode is not Mode.THERMAL and self.reading is not None
+        """Not circling, not landing, and flying: a glider that can take a new route now."""
+        return self.mode not in (Mode.THERMAL, Mode.LAND) and self.reading is not None
 
     def now(self) -> GliderNow:
         """Where the autopilot believes it is: GPS position and course, altimeter height."""
@@ -217,6 +259,13 @@ class Autopilot:
         """The interest points ahead on the route (the current leg's end included)."""
         ips = {p.id for p in self.scenario.interest_points}
         return {leg.end_id for leg in self.legs[self.leg:] if leg.end_id in ips}
+
+    def searching(self) -> tuple[str, float] | None:
+        """(thermal, seconds) while circling a thermal not yet found: how long it has been looked for in vain."""
+        circling = self.circling
+        if circling is None or circling.visit.found:
+            return None
+        return circling.visit.id, self.reading.t - circling.visit.entry_t
 
     def climbed_thermals(self) -> set[str]:
         """The thermals this glider found and climbed (they are not planned again)."""

@@ -28,6 +28,7 @@ from sim.records import FlightRecord
 from sim.replanning import GliderNow, Observation, Replanner
 from sim.route import Projection
 from sim.sensors import Sensors
+from sim.tactics import SafeLanding, Tactics, field_at
 from sim.thermalling import ThermalVisit
 
 __all__ = ["FlightConfig", "GliderFlight", "Pilot", "Recorder", "fly_plan", "start_pilots"]
@@ -61,12 +62,13 @@ class Pilot:
         self.goal = complex(*self.glider.goal)
         self.steps_per_tick = max(1, int(round(1.0 / (config.navigation_hz * config.dt))))
         self.tick_s = tick_s = config.dt * self.steps_per_tick
-        polar = load_polar(scenario.aircraft)
-        self.sensors = Sensors(params.sensors, GlidePolar(polar), seed, scenario.gliders.index(self.glider), tick_s)
+        polar = GlidePolar(load_polar(scenario.aircraft))
+        self.sensors = Sensors(params.sensors, polar, seed, scenario.gliders.index(self.glider), tick_s)
         self.log = FlightLog(self.glider.id, recorders, config.ip_tolerance_m)
         self.result = self.log.result
-        self.autopilot = Autopilot(scenario, self.glider, route, params, self.sensors, polar["best_glide_ratio"],
-                                   tick_s, self.log.event, forecast, config.rejoin_tolerance_m)
+        self.tactics = Tactics.of(scenario, self.glider, polar, config.capture_radius_m)
+        self.autopilot = Autopilot(scenario, self.glider, route, params, self.sensors, self.tactics, tick_s,
+                                   self.log.event, forecast, config.rejoin_tolerance_m)
         self.ip_position = {p.id: complex(*p.at) for p in scenario.interest_points}
         self._count, self._log_every = -1, max(1, int(round(1.0 / (config.log_hz * tick_s))))
         self._updraft = point_updraft(air)                     # = air.updraft_at, compiled (planner.air)
@@ -157,11 +159,26 @@ class Pilot:
     def climbed_thermals(self) -> set[str]:
         return self.autopilot.climbed_thermals()
 
+    def searching(self) -> tuple[str, float] | None:
+        return self.autopilot.searching()
+
     def remaining_sequence(self) -> tuple[str, ...]:
         return self.autopilot.remaining_sequence()
 
     def predicted_arrival_m(self) -> float | None:
         return self.autopilot.predicted_arrival_m()
+
+    def goal_in_reach(self) -> bool:
+        """Is the goal in final-glide reach above the ground, by what the sensors read?"""
+        r = self.autopilot.reading
+        return self.tactics.goal_in_reach(r.position, r.height_m, r.wind, with_reserve=False)
+
+    def land_at_field(self, reason: str) -> str | None:
+        """Divert to the field in reach with the most height to spare; its id (None: none in reach)."""
+        field = self.autopilot.nearest_field_in_reach()
+        if field is not None:
+            self.autopilot.land_at(field, self.autopilot.reading, reason)
+        return field.id if field is not None else None
 
     def follow(self, route: GliderRoute, known: Scenario, version: int, t: float) -> None:
         """Switch to a new route, which starts where the glider is, on its course (replan ``version``, at ``t``)."""
@@ -199,9 +216,21 @@ class Pilot:
         if self._last_fix[1] <= self.config.capture_radius_m and self._on_the_way_home():
             t, height = self._at_capture_circle(previous, self._last_fix)
             return self._end("goal", f"reached the goal at t = {t:.1f} s, {height:.1f} m above ground", t, height)
+        landing = self.autopilot.landing
+        if landing is not None and self.tactics.over(landing, here):
+            return self._at_field(landing, t, height)
         if height < self.config.floor_m:
+            field = field_at(self.tactics.fields, here)
+            if field is not None:
+                return self._at_field(field, t, height)
             return self._end("landed_out", self._landout_detail(t, here, projection))
         return True
+
+    def _at_field(self, field: SafeLanding, t: float, height: float) -> bool:
+        """Over a landing field's circle (diverted to it: at any height; else on landing): a safe landing."""
+        self.result.landing_field = field.id
+        return self._end("landed_at_field", f"landed at field {field.id} at t = {t:.1f} s, {height:.1f} m above "
+                         f"ground, {abs(self.goal - field.at):.0f} m from the goal", t, height)
 
     def _on_the_way_home(self) -> bool:
         autopilot = self.autopilot

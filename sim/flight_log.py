@@ -39,6 +39,7 @@ class GliderFlight:
     start_height_m: float = 0.0
     final_height_m: float = 0.0
     rejoin_max_m: float = 0.0
+    landing_field: str | None = None                     # the field it landed at (outcome landed_at_field)
     wall_time_s: float = 0.0
     steps: int = 0                                       # JSBSim steps flown
 

@@ -46,6 +46,9 @@ KNOWN_RADIUS_M = 150.0         # lift met within this of a thermal the map knows
 MOVED_M = 30.0                 # a thermal found farther than this from where the map had it is news
 START_CLEARANCE_M = 40.0       # waypoints this close to a replanning glider are left out of its replan
 SHORT_REASONS = {"weak", "not_found", "ceiling"}
+DOUBT_TIME_S = 45.0            # a teammate's vain search for this long halves the odds that a thermal is there
+DOUBT_FRESH_S = 2.0            # a search report older than this is over (the searcher left, or found it)
+BELIEVED = 0.5                 # a thermal believed less than this is not planned
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,30 @@ class ThermalMap:
 
     forecast: tuple[Thermal, ...]
     observations: dict[str, Observation] = field(default_factory=dict)
+    searches: dict[str, tuple[float, float]] = field(default_factory=dict)   # thermal -> (searched s, reported t)
+
+    def searched(self, thermal_id: str, seconds: float, t: float) -> bool:
+        """A teammate has searched this thermal for ``seconds`` without finding it (reported at ``t``); True when
+        that makes the thermal no longer believed in (a replan for it is due)."""
+        before = self.belief(thermal_id, t)
+        self.searches[thermal_id] = (seconds, t)
+        return before >= BELIEVED > self.belief(thermal_id, t)
+
+    def belief(self, thermal_id: str, t: float) -> float:
+        """The probability that the thermal is there: 1 once found (or met as lift), 0 once searched for in vain,
+        else the forecast's ``exists_probability``, its odds halved for every DOUBT_TIME_S a teammate is now
+        searching for it without success (Bayes, with a search that finds an existing thermal at a constant
+        rate)."""
+        seen = self._fresh(thermal_id, t)
+        if seen is not None:
+            return 1.0 if seen.found else 0.0
+        forecast = next((th for th in self.forecast if th.id == thermal_id), None)
+        prior = getattr(forecast, "exists_probability", 1.0) if forecast is not None else 0.0
+        seconds, reported = self.searches.get(thermal_id, (0.0, -math.inf))
+        if t - reported > DOUBT_FRESH_S:
+            return prior
+        kept = 0.5 ** (seconds / DOUBT_TIME_S)
+        return prior * kept / (prior * kept + 1.0 - prior) if prior < 1.0 else kept
 
     def observe(self, observation: Observation) -> bool:
         """Take an observation; True when it changes what the map believes enough to replan for: a thermal gone
@@ -88,7 +115,8 @@ class ThermalMap:
         for thermal in self.forecast:
             seen = self._fresh(thermal.id, t)
             if seen is None:
-                believed.append(thermal)
+                if self.belief(thermal.id, t) >= BELIEVED:
+                    believed.append(thermal)
             elif seen.found:
                 believed.append(replace(thermal, at=seen.at, strength_mps=seen.strength_mps))
         for seen in self.observations.values():
@@ -172,6 +200,12 @@ class TeamMember(Protocol):
 
     def predicted_arrival_m(self) -> float | None: ...
 
+    def goal_in_reach(self) -> bool: ...
+
+    def searching(self) -> tuple[str, float] | None: ...
+
+    def land_at_field(self, reason: str) -> str | None: ...
+
     def follow(self, route, known: Scenario, version: int, t: float) -> None: ...
 
     def event(self, event: dict) -> None: ...
@@ -212,6 +246,7 @@ class Replanner:
         self.versions, self.log = [plan], []
         self.pending: dict[str, list[str]] = {}
         self.landing: set[str] = set()                  # gliders sent to land: no more replans
+        self.homeward: set[str] = set()                 # gliders told to keep going home on final glide
         self._next_check = {g.id: CHECK_EVERY_S for g in scenario.gliders}
 
     def knows_lift_near(self, glider: str, at: complex, height_m: float, wind: complex, t: float) -> bool:
@@ -226,14 +261,38 @@ class Replanner:
             for visit in p.take_short_climbs():
                 self._trigger(p.id, f"thermal {visit.id} left {visit.reason} ({visit.achieved_gain_m:.0f} of "
                                     f"{visit.planned_gain_m:.0f} m)")
+            self._watch_search(p, flying, t)
             if t >= self._next_check[p.id]:
                 self._next_check[p.id] = t + CHECK_EVERY_S
-                arrival = p.predicted_arrival_m()
-                if arrival is not None and arrival < self.scenario.planner.reserve_m - ARRIVAL_MARGIN_M:
-                    self._trigger(p.id, f"predicted arrival {arrival:.0f} m, below the reserve")
+                self._check_arrival(p, t)
         ready = [p for p in flying if p.gliding and self.pending.get(p.id)]
         if ready:
             self._replan(flying, ready, t)
+
+    def _check_arrival(self, p: TeamMember, t: float) -> None:
+        """A predicted arrival below the reserve replans, unless the goal is in final-glide reach above the
+        ground: then the glider keeps going home (a replan would stake its landing on a thermal nobody has
+        confirmed), and says so once."""
+        arrival = p.predicted_arrival_m()
+        if arrival is None or arrival >= self.scenario.planner.reserve_m - ARRIVAL_MARGIN_M:
+            return
+        if not p.goal_in_reach():
+            self._trigger(p.id, f"predicted arrival {arrival:.0f} m, below the reserve")
+        elif p.id not in self.homeward:
+            self.homeward.add(p.id)
+            p.event({"t": t, "type": "final_glide", "reason": f"predicted arrival {arrival:.0f} m, below the "
+                     "reserve, with the goal in final-glide reach above the ground: going home"})
+
+    def _watch_search(self, p: TeamMember, flying: list[TeamMember], t: float) -> None:
+        """A search in vain lowers the thermal's belief (``ThermalMap.belief``); once it is no longer believed,
+        the teammates planned to it replan."""
+        search = p.searching()
+        if search is None or not self.maps[p.id].searched(*search, t) or not self.share:
+            return
+        thermal, seconds = search
+        for other in flying:
+            if other is not p and thermal in other.remaining_sequence():
+                self._trigger(other.id, f"report from {p.id}: {thermal} searched for {seconds:.0f} s in vain")
 
     def _observe(self, pilot: TeamMember, observation: Observation, flying: list[TeamMember]) -> None:
         changed = self.maps[pilot.id].observe(observation)
@@ -262,13 +321,13 @@ class Replanner:
         climbed = set().union(*(q.climbed_thermals() for q in pilots + others))
         thermals = tuple(th for th in thermal_map.thermals(t, self.default_gain_m) if th.id not in climbed)
         trigger = "; ".join(dict.fromkeys(r for p in pilots for r in self.pending.pop(p.id, [])))
-        attempt = self._solve_confirmed_first(_states(pilots), self._open_points(pilots, others), thermals,
-                                              [th for th in thermals if thermal_map.confirmed(th.id, t)])
+        confirmed = tuple(th for th in thermals if thermal_map.confirmed(th.id, t))
+        attempt = self._solve_confirmed_first(_states(pilots), self._open_points(pilots, others), thermals, confirmed)
         if attempt.plan is None:
             hopeless = pilots if len(pilots) == 1 else [p for p in pilots
                                                          if not self._solve([p.now()], set(), thermals).plan]
             for p in hopeless:
-                self._land(p, thermals, t, trigger, attempt.why)
+                self._land(p, thermals, confirmed, t, trigger, attempt.why)
             pilots = [p for p in pilots if p not in hopeless]
             if hopeless and pilots:
                 attempt = self._solve(_states(pilots), self._open_points(pilots, others + hopeless), thermals)
@@ -279,7 +338,7 @@ class Replanner:
         self._adopt(attempt, pilots, t, trigger)
 
     def _solve_confirmed_first(self, states: list[GliderNow], points: set[str], thermals: tuple[Thermal, ...],
-                               confirmed: list[Thermal]) -> Attempt:
+                               confirmed: tuple[Thermal, ...]) -> Attempt:
         """The plan on the confirmed thermals alone if it brings every glider home, else on all believed in (the
         latency reported is both calls')."""
         if len(confirmed) == len(thermals):
@@ -313,16 +372,22 @@ class Replanner:
             plan, why = None, str(exc)
         return Attempt(plan, problem, why, time.perf_counter() - started)
 
-    def _land(self, pilot: TeamMember, thermals: tuple[Thermal, ...], t: float, trigger: str, why: str) -> None:
-        """Tell a glider no plan brings it home above the reserve, and send it to its best landing: the goal below
-        the reserve if a route (thermals believed included) reaches it above the ground, else the point of its
-        plan nearest the goal that it can reach (it flies on along the plan, its interest points with it). It is
-        not replanned again."""
+    def _land(self, pilot: TeamMember, thermals: tuple[Thermal, ...], confirmed: tuple[Thermal, ...], t: float,
+              trigger: str, why: str) -> None:
+        """Tell a glider no plan brings it home above the reserve, and send it to its best landing, safest first:
+        the goal below the reserve on the thermals found (a route that reaches it above the ground); a landing
+        field in reach; the goal below the reserve through thermals nobody has confirmed; else the point of its plan
+        nearest the goal that it can reach (it flies on along the plan, its interest points with it). It is not
+        replanned again."""
         pilot.event({"t": t, "type": "replan_failed", "trigger": trigger, "detail": why[:300]})
-        no_reserve = replace(self.scenario, planner=replace(self.scenario.planner, reserve_m=0.0))
-        attempt = self._solve([pilot.now()], set(), thermals, no_reserve)
-        landing = "the goal, below the reserve" if attempt.plan is not None else "along its plan, short of the goal"
         self.landing.add(pilot.id)
+        no_reserve = replace(self.scenario, planner=replace(self.scenario.planner, reserve_m=0.0))
+        attempt = self._solve([pilot.now()], set(), confirmed, no_reserve)
+        field = None if attempt.plan is not None else pilot.land_at_field("no plan brings it home")
+        if attempt.plan is None and field is None and len(confirmed) < len(thermals):
+            attempt = self._solve([pilot.now()], set(), thermals, no_reserve)
+        landing = ("the goal, below the reserve" if attempt.plan is not None else f"field {field}" if field
+                   else "along its plan, short of the goal")
         pilot.event({"t": t, "type": "landing", "landing": landing, "detail": why[:300]})
         if attempt.plan is not None:
             self._adopt(attempt, [pilot], t, trigger, landing)

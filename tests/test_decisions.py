@@ -74,14 +74,15 @@ def test_a_goal_beside_a_thermal_does_not_end_the_climb():
 # --- replans that are flown, and replans that are not -------------------------------------------------------
 def test_a_landing_replan_never_adopts_a_route_beyond_its_limits():
     """The only thermal cannot be climbed (its top below the glider): the replan to land finds no certified route
-    home and the glider flies on along its plan, towards the goal, instead of a 20 km loop the optimiser left."""
+    home and the glider flies on along its plan, towards the goal, instead of the 20 km loop the optimiser left
+    (which took it 3.9 km behind its start)."""
     doc = one_glider(3000.0, thermal=[{"id": "t1", "at": [1000.0, 0.0], "gain_m": 90.0, "w_star_mps": 3.0,
                                        "zi_m": 100.0}])
     mission = fly(doc)
     for version in mission.replanner.versions[1:]:
         assert route_problems(version) == []
     g1 = mission.glider("g1")
-    assert g1.outcome == "landed_out" and g1.records["x"][-1] > 2500.0          # short of the goal, not behind
+    assert g1.outcome == "landed_out" and g1.records["x"][-1] > 1000.0 and abs(g1.records["y"][-1]) < 300.0
 
 
 def test_a_missing_thermal_is_searched_for_then_the_glider_replans_to_another_and_reaches_its_goal():
@@ -118,11 +119,41 @@ def test_a_glider_no_plan_brings_home_is_sent_to_its_best_landing(goal_m):
         assert [e["id"] for e in on.events("g1", "interest_point_passed")] == ["ip1"]
 
 
-def test_with_replanning_a_search_stops_where_the_way_on_needs_its_height():
-    """5500 m to go from 230 m: searching for the missing t1 to the end (as without replanning) leaves too little
-    to glide home; stopping at the floor (the reserve plus the glide to the goal) leaves enough below the reserve."""
-    off, on = fly(case_no_way_home(5500.0), replan=False), fly(case_no_way_home(5500.0))
-    (searched,), (stopped,) = off.glider("g1").thermals, on.glider("g1").thermals
-    assert searched.reason == stopped.reason == "not_found"
-    assert searched.search_time_s > 100.0 and stopped.search_time_s < searched.search_time_s / 2
-    assert off.glider("g1").outcome == "landed_out" and on.glider("g1").outcome == "goal"
+@pytest.mark.parametrize("replan", [False, True])
+def test_a_search_stops_where_the_goal_stops_being_in_reach_with_the_reserve(replan):
+    """5500 m to go from 230 m, t1 missing: the goal is in final-glide reach with the reserve when the glider
+    arrives, so it searches only down to the height that glide needs, then goes home and arrives."""
+    mission = fly(case_no_way_home(5500.0), replan=replan)
+    (visit,) = mission.glider("g1").thermals
+    assert visit.reason == "not_found" and visit.exit_height_m >= 40.0
+    assert mission.glider("g1").outcome == "goal"
+
+
+def test_a_thermal_that_is_the_only_way_home_is_searched_down_to_the_reserve():
+    """7000 m to go: no safe landing is in reach from t1, so the search for it is not cut short: it goes on to
+    its own end (the spiral's radius or time) above the reserve (40 m)."""
+    for replan in (False, True):
+        (visit,) = fly(case_no_way_home(7000.0), replan=replan).glider("g1").thermals
+        assert visit.reason == "not_found" and visit.search_time_s > 100.0 and visit.exit_height_m > 40.0
+
+
+# --- landing out -------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("replan", [False, True])
+def test_with_a_field_in_reach_and_the_only_thermal_missing_the_glider_lands_at_the_field(replan):
+    """7000 m to go and t1 missing: neither the goal nor a thermal is in reach after the search, a field 1.5 km on
+    is: the glider diverts to it and lands there (over its circle, at any height)."""
+    doc = case_no_way_home(7000.0)
+    doc["landing_field"] = [{"id": "farm", "at": [3000.0, -300.0]}]
+    mission = fly(doc, replan=replan)
+    g1 = mission.glider("g1")
+    assert g1.outcome == "landed_at_field" and g1.landing_field == "farm"
+    (diverted,) = mission.events("g1", "diverted")
+    assert diverted["field"] == "farm" and diverted["t"] >= g1.thermals[0].exit_t
+    assert abs(complex(g1.records["x"][-1], g1.records["y"][-1]) - complex(3000.0, -300.0)) < 150.0
+
+
+def test_a_field_out_of_reach_is_not_flown_to():
+    doc = case_no_way_home(7000.0)
+    doc["landing_field"] = [{"id": "far", "at": [-6000.0, 0.0]}]
+    mission = fly(doc, replan=False)
+    assert mission.glider("g1").outcome == "landed_out" and mission.events("g1", "diverted") == []
