@@ -20,6 +20,7 @@ from planner.aircraft import polar_speed_range
 from planner.epp import plan_routes  # loads scipy's own BLAS now, so that the pin below reaches it too
 from planner.plans import GliderVisits, Plan, Visits
 from planner.prediction import Forecast
+from planner.risk import risk_lines, with_risk
 from planner.routes import GliderRoute
 from planner.scenario import Scenario
 from planner.vsp import SOLVERS, plan_visits
@@ -40,16 +41,25 @@ class InfeasibleScenario(Exception):
     """No joint plan exists, or its routes break a constraint; the message says why (a result, not a crash)."""
 
 
-def plan(scenario: Scenario, solver: str = "auto", vsp_only: bool = False) -> Plan:
-    """Plan a scenario: VSP, then EPP unless ``vsp_only``. Raises InfeasibleScenario when no joint visitation
-    plan exists; routes that break a constraint are kept in the plan, flagged (see :func:`route_problems`)."""
+def plan(scenario: Scenario, solver: str = "auto", vsp_only: bool = False,
+         confirmed: set[str] | frozenset = frozenset()) -> Plan:
+    """Plan a scenario: VSP, then EPP unless ``vsp_only``, then the risk: each glider's goal probability
+    (``confirmed``: thermals found in flight, which count as certain) and fallbacks, and under ``[planner] risk``
+    settings gliders planned again for a higher goal probability (``planner.risk``). Raises InfeasibleScenario
+    when no joint visitation plan exists; routes that break a constraint are kept in the plan, flagged (see
+    :func:`route_problems`)."""
     beaten = wind_beats_glider(scenario)
     if beaten:
         raise InfeasibleScenario(beaten)
     with threadpool_limits(limits=1, user_api="blas"):
-        if scenario.planner.energy_model == "physical":
-            return _plan_in_the_air(scenario, solver, vsp_only)
-        return _plan_by_distance(scenario, solver, vsp_only)
+        planned = _planned(scenario, solver, vsp_only)
+        return with_risk(scenario, planned, lambda alone: _planned(alone, solver, False), confirmed)
+
+
+def _planned(scenario: Scenario, solver: str, vsp_only: bool) -> Plan:
+    if scenario.planner.energy_model == "physical":
+        return _plan_in_the_air(scenario, solver, vsp_only)
+    return _plan_by_distance(scenario, solver, vsp_only)
 
 
 def wind_beats_glider(scenario: Scenario) -> str | None:
@@ -268,4 +278,6 @@ def summary_lines(plan: Plan) -> list[str]:
             state = "ok" if g.feasible and g.energy_feasible else "INFEASIBLE"
             lines.append(f"  {g.id:>8}: planned {g.arc_length_m:9.1f} m  straight-line {g.straight_line_m:9.1f} m"
                          f"  (+{extra:.2f} %)  margin {g.margin_m:.1f} m  {state}")
+    if plan.risk is not None:
+        lines.extend(risk_lines(plan))
     return lines

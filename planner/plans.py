@@ -16,6 +16,7 @@ import numpy as np
 
 from planner.ph.quintic import PHQuintic
 from planner.prediction import LegPrediction, RoutePrediction, ThermalPrediction
+from planner.risk import Fallback, GliderRisk, PlanRisk
 from planner.routes import GliderRoute, Leg, RoutePlan, Violation
 from planner.scenario import Scenario, ScenarioError
 
@@ -65,6 +66,7 @@ class Plan:
     solver: str
     visits: Visits
     routes: RoutePlan | None = None
+    risk: PlanRisk | None = None        # with routes: goal probabilities and fallbacks (planner.risk)
 
     def route(self, glider_id: str) -> GliderRoute:
         return self.routes.glider(glider_id)
@@ -84,6 +86,10 @@ def finite_or_null(value):
 
 def _xy(z: complex) -> list[float]:
     return [z.real, z.imag]
+
+
+def _fallback_entry(fallback: Fallback | None) -> dict | None:
+    return None if fallback is None else {"id": fallback.id, "margin_m": fallback.margin_m}
 
 
 def _leg_entry(leg: Leg, predicted: LegPrediction | None) -> dict:
@@ -106,13 +112,17 @@ def _leg_entry(leg: Leg, predicted: LegPrediction | None) -> dict:
     return entry
 
 
-def _route_entry(route: GliderRoute) -> dict:
+def _route_entry(route: GliderRoute, risk: GliderRisk | None) -> dict:
     prediction = route.prediction
     legs = prediction.legs if prediction is not None else (None,) * len(route.legs)
     entry = {"id": route.id, "arc_length_m": route.arc_length_m, "straight_line_m": route.straight_line_m,
              "feasible": route.feasible, "energy_feasible": route.energy_feasible, "margin_m": route.margin_m,
              "iterations": route.iterations, "message": route.message,
              "legs": [_leg_entry(leg, p) for leg, p in zip(route.legs, legs)]}
+    if risk is not None:          # the fallback at the start, and at each leg's end on arriving there
+        entry |= {"goal_probability": risk.goal_probability, "start_fallback": _fallback_entry(risk.fallbacks[0])}
+        for leg, fallback in zip(entry["legs"], risk.fallbacks[1:]):
+            leg["fallback"] = _fallback_entry(fallback)
     if prediction is not None:
         entry |= {"predicted_start_height_m": prediction.start_height_m,
                   "predicted_arrival_height_m": prediction.arrival_height_m,
@@ -134,9 +144,14 @@ def plan_to_dict(plan: Plan) -> dict:
         "stats": dict(visits.stats)}}
     if plan.routes is not None:
         routes = plan.routes
-        document["epp"] = {"gliders": [_route_entry(g) for g in routes.gliders], "kappa_max": routes.kappa_max,
-                           "feasible": routes.feasible, "energy_model": routes.energy_model,
+        risk = plan.risk
+        document["epp"] = {"gliders": [_route_entry(g, risk.glider(g.id) if risk else None) for g in routes.gliders],
+                           "kappa_max": routes.kappa_max, "feasible": routes.feasible,
+                           "energy_model": routes.energy_model,
                            "stats": {"time_s": routes.time_s, "iterations": routes.iterations}}
+    if plan.risk is not None:
+        document["risk"] = {"mode": plan.risk.mode, "min_goal_probability": plan.risk.min_goal_probability,
+                            "met": not plan.risk.unmet, "unmet": list(plan.risk.unmet)}
     return document
 
 
@@ -311,7 +326,34 @@ def plan_from_dict(document: dict, path: str | Path = "<memory>") -> Plan:
         routes = RoutePlan(gliders, r.get(epp, "kappa_max", "epp", float), float(stats.get("time_s", 0.0)),
                            str(epp.get("energy_model", "thesis")))
     return Plan(r.get(document, "scenario", "", str), r.get(document, "solver", "", str),
-                _read_visits(r, r.get(document, "vsp", "", dict)), routes)
+                _read_visits(r, r.get(document, "vsp", "", dict)), routes, _read_risk(r, document))
+
+
+def _read_fallback(r: _Reader, data: dict, key: str, where: str) -> Fallback | None:
+    if not isinstance(data, dict) or key not in data:
+        r.fail(f"{where}.{key}", None, "missing")
+    value = data[key]
+    if value is None:
+        return None
+    return Fallback(r.get(value, "id", f"{where}.{key}", str), r.get(value, "margin_m", f"{where}.{key}", float))
+
+
+def _read_risk(r: _Reader, document: dict) -> PlanRisk | None:
+    """The plan's risk section and each route's goal probability and fallbacks (None: a plan without them)."""
+    if "risk" not in document or "epp" not in document:
+        return None
+    risk = r.get(document, "risk", "", dict)
+    floor = risk.get("min_goal_probability")
+    gliders = []
+    for k, route in enumerate(document["epp"]["gliders"]):
+        where = f"epp.gliders[{k}]"
+        start = _read_fallback(r, route, "start_fallback", where)
+        legs = tuple(_read_fallback(r, leg, "fallback", f"{where}.legs[{j}]") for j, leg in enumerate(route["legs"]))
+        gliders.append(GliderRisk(r.get(route, "id", where, str), r.get(route, "goal_probability", where, float),
+                                  (start, *legs)))
+    return PlanRisk(r.get(risk, "mode", "risk", str), None if floor is None else r.get(risk, "min_goal_probability",
+                                                                                     "risk", float),
+                    tuple(gliders), tuple(r.get(risk, "unmet", "risk", list)))
 
 
 def read_plan(path: str | Path, scenario: Scenario | None = None) -> Plan:

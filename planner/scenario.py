@@ -28,6 +28,8 @@ DEFAULT_MIN_CLIMB_MPS = 0.3      # a thermal that gives less than this at the ci
 #: "physical": heights predicted in the forecast air (the default); "thesis": distance over glide ratio (the
 #: thesis's bookkeeping); "turn-aware": the thesis's VSP with EPP minimising length plus turning sink
 ENERGY_MODELS = ("physical", "thesis", "turn-aware")
+#: [planner] risk: "points" plans the most interest points, "safe" each glider's plan of highest goal probability
+RISK_MODES = ("points", "safe")
 #: default strength and size of each thermal model: (strength key, strength, size key, size)
 THERMAL_DEFAULTS = {"allen": ("w_star_mps", 2.0, "zi_m", 1200.0),        # mid-range of Allen's monthly means
                     "gaussian": ("peak_mps", 3.0, "radius_m", 60.0)}    # ArduPilot SITL ranges 2-5 m/s, 30-80 m
@@ -51,6 +53,7 @@ SCHEMA: dict[str, set[str]] = {
     "wind": {"from_deg", "speed_mps"},
 }
 SCHEMA["planner"] |= {"memory_limit_gb"}      # the planner's size guard (planner.vsp.guard)
+SCHEMA["planner"] |= {"risk", "min_goal_probability"}      # risk-aware planning (planner.risk)
 
 
 @dataclass(frozen=True)
@@ -101,6 +104,7 @@ LIMITS: dict[str, Limit] = {
     "planner.ceiling_m": Limit(0.0, CEILING_M, "m", "no climb above it; a thermal tops out below the ceiling anyway"),
     "planner.min_climb_mps": Limit(0.0, 5.0, "m/s", "the least climb worth circling; strong thermals give 2-5 m/s",
                                    low_open=False),
+    "planner.min_goal_probability": Limit(0.0, 1.0, "", "a probability; 1 asks for a certain goal"),
     "glider.altitude_m": Limit(0.0, CEILING_M, "m", "start height above ground, below the ceiling"),
     "glider.energy_m": Limit(0.0, math.nan, "m", "at most glide_ratio x ceiling of range", low_open=False),
     "glider.heading_deg": Limit(-360.0, 360.0, "deg", "a compass direction", low_open=False),
@@ -229,6 +233,8 @@ class PlannerSettings:
     ceiling_m: float = math.inf         # no climb above this height (besides each thermal's own top)
     min_climb_mps: float = DEFAULT_MIN_CLIMB_MPS
     memory_limit_gb: float | None = None    # the size guard's limit (None: COOPSOAR_MEMORY_LIMIT_GB, else 2 GiB)
+    risk: str = "points"                    # one of RISK_MODES
+    min_goal_probability: float | None = None   # each glider's goal probability at least this (None: no floor)
 
 
 @dataclass(frozen=True)
@@ -366,6 +372,16 @@ def _planner(path: Path, doc: dict, aircraft: str) -> PlannerSettings:
         ceiling_m=t.number("ceiling_m", math.inf, positive=True),
         min_climb_mps=t.number("min_climb_mps", DEFAULT_MIN_CLIMB_MPS, minimum=0.0),
     )
+
+
+def _risk(t: Table, settings: PlannerSettings) -> PlannerSettings:
+    """[planner] risk and min_goal_probability (planner.risk)."""
+    risk = t.text("risk", "points")
+    if risk not in RISK_MODES:
+        t.fail("risk", f"must be one of {', '.join(RISK_MODES)}")
+    floor = t.optional_number("min_goal_probability")
+    _within(t, "min_goal_probability", floor, LIMITS["planner.min_goal_probability"])
+    return replace(settings, risk=risk, min_goal_probability=floor)
 
 
 def _memory_limit(t: Table, settings: PlannerSettings) -> PlannerSettings:
@@ -537,6 +553,7 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
     aircraft = head.text("aircraft", DEFAULT_AIRCRAFT)
     settings = _planner(path, doc, aircraft)
     settings = _memory_limit(Table(path, "planner", doc.get("planner", {}), "planner"), settings)
+    settings = _risk(Table(path, "planner", doc.get("planner", {}), "planner"), settings)
     seen: dict[str, str] = {}
     gliders, ips, thermals = [], [], []
     for i, raw in enumerate(_tables(path, doc, "glider")):
