@@ -31,6 +31,7 @@ from planner.plans import (
     write_plan,
 )
 from planner.prediction import height_profile, predicted_arrival_height
+from planner.risk import Fallback, GliderRisk, PlanRisk, fallbacks, final_glide_height, goal_probability
 from planner.routes import GliderRoute, Leg, LegPrediction, RoutePlan, RoutePrediction, ThermalPrediction
 from planner.scenario import (
     ENERGY_MODELS,
@@ -65,3 +66,4 @@ __all__ = [
     "require_flyable", "route_problems", "scenario_document", "start_height_m", "summary_lines",
     "thermalling_radius", "wind_vector", "write_plan",
 ]
+__all__ += ["Fallback", "GliderRisk", "PlanRisk", "fallbacks", "final_glide_height", "goal_probability"]  # planner.risk

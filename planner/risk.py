@@ -23,49 +23,11 @@ from typing import TYPE_CHECKING, Callable
 from planner.aircraft import autopilot_parameter, load_polar
 from planner.energy import planned_gain, start_height_m
 from planner.glide import GlidePolar
+from planner.plans import Fallback, GliderRisk, Plan, PlanRisk, Visits
 
 if TYPE_CHECKING:
-    from planner.plans import Plan
     from planner.routes import GliderRoute
     from planner.scenario import Glider, Scenario
-
-@dataclass(frozen=True)
-class Fallback:
-    """The best safe landing from one waypoint: ``id`` is "goal" or a landing field's, ``margin_m`` the height
-    above the reserve a final glide arrives there with (negative: no safe landing in reach with the reserve)."""
-
-    id: str
-    margin_m: float
-
-    @property
-    def in_reach(self) -> bool:
-        return self.margin_m >= 0.0
-
-
-@dataclass(frozen=True)
-class GliderRisk:
-    """One glider's risk: its goal probability, and its fallback at the start and on arriving at each leg's end
-    (None where no landing can be reached at any height: the wind beats the glider towards every one)."""
-
-    id: str
-    goal_probability: float
-    fallbacks: tuple[Fallback | None, ...]
-
-
-@dataclass(frozen=True)
-class PlanRisk:
-    """The plan's risk: how it was planned (``mode``, ``min_goal_probability``), each glider's assessment, and
-    the gliders for which no plan reached ``min_goal_probability`` (their plan is the one of highest goal
-    probability found)."""
-
-    mode: str
-    min_goal_probability: float | None
-    gliders: tuple[GliderRisk, ...]
-    unmet: tuple[str, ...] = ()
-
-    def glider(self, glider_id: str) -> GliderRisk:
-        return next(g for g in self.gliders if g.id == glider_id)
-
 
 # --- final glide ---------------------------------------------------------------------------------------
 def final_glide_height(polar: GlidePolar, here: complex, target: complex, wind: complex, airspeed: float) -> float:
@@ -348,8 +310,6 @@ def alone(scenario: Scenario, plan: Plan, glider: Glider, interest_points) -> Sc
 
 def splice(scenario: Scenario, plan: Plan, single: Plan) -> Plan:
     """The team's plan with one glider's visits and route taken from its own plan (``single``)."""
-    from planner.plans import Visits  # local: planner.plans reads this module's types
-
     mine, route = single.visits.gliders[0], single.routes.gliders[0]
     old = plan.visits.glider(mine.id)
     gliders = tuple(mine if g.id == mine.id else g for g in plan.visits.gliders)
