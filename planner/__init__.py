@@ -34,12 +34,15 @@ from planner.prediction import height_profile, predicted_arrival_height
 from planner.risk import Fallback, GliderRisk, PlanRisk, fallbacks, final_glide_height, goal_probability
 from planner.routes import GliderRoute, Leg, LegPrediction, RoutePlan, RoutePrediction, ThermalPrediction
 from planner.scenario import (
+    COORDINATE_RANGE_M,
     ENERGY_MODELS,
+    FORECAST_DEFAULTS,
     NAME_PATTERN,
     NAME_RULE,
     THERMAL_DEFAULTS,
     Glider,
     InterestPoint,
+    LandingField,
     Scenario,
     ScenarioError,
     Table,
@@ -54,16 +57,16 @@ from planner.top import TopFormatError, TopInstance, read_best_known, read_top, 
 PUBLIC_SUBPACKAGES = ("planner.ph", "planner.vsp")
 
 __all__ = [
-    "DEFAULT_BANK_LIMIT_DEG", "ENERGY_MODELS", "G", "NAME_PATTERN", "NAME_RULE", "PUBLIC_SUBPACKAGES",
-    "THERMAL_DEFAULTS", "AircraftError", "Glider", "GlidePolar", "GliderRoute", "GliderVisits", "InfeasibleScenario",
-    "InterestPoint", "Leg", "LegPrediction", "PHQuintic", "Plan", "PlanEnergyModel", "PolarError", "RoutePlan",
-    "RoutePrediction", "Scenario", "ScenarioError", "Table", "Thermal", "ThermalField", "ThermalPrediction",
-    "TopFormatError", "TopInstance", "TurnAwareModel", "Visits", "aircraft_folder", "allen_profile",
-    "circling_radius", "column_centre", "column_foot", "compass_deg", "compass_to_complex", "finite_or_null",
-    "height_of_range", "height_profile", "kappa_max", "load_polar", "load_scenario", "parse_scenario", "plan",
-    "plan_from_dict", "plan_json", "plan_to_dict", "planned_gain", "point_updraft", "polar_file",
-    "predicted_arrival_height", "range_of_height", "read_best_known", "read_document", "read_plan", "read_top",
-    "require_flyable", "route_problems", "scenario_document", "start_height_m", "summary_lines",
-    "thermalling_radius", "wind_vector", "write_plan",
+    "COORDINATE_RANGE_M", "DEFAULT_BANK_LIMIT_DEG", "ENERGY_MODELS", "FORECAST_DEFAULTS", "G", "NAME_PATTERN",
+    "NAME_RULE", "PUBLIC_SUBPACKAGES", "THERMAL_DEFAULTS", "AircraftError", "Glider", "GlidePolar", "GliderRoute",
+    "GliderVisits", "InfeasibleScenario", "InterestPoint", "LandingField", "Leg", "LegPrediction", "PHQuintic",
+    "Plan", "PlanEnergyModel", "PolarError", "RoutePlan", "RoutePrediction", "Scenario", "ScenarioError", "Table",
+    "Thermal", "ThermalField", "ThermalPrediction", "TopFormatError", "TopInstance", "TurnAwareModel", "Visits",
+    "aircraft_folder", "allen_profile", "circling_radius", "column_centre", "column_foot", "compass_deg",
+    "compass_to_complex", "finite_or_null", "height_of_range", "height_profile", "kappa_max", "load_polar",
+    "load_scenario", "parse_scenario", "plan", "plan_from_dict", "plan_json", "plan_to_dict", "planned_gain",
+    "point_updraft", "polar_file", "predicted_arrival_height", "range_of_height", "read_best_known", "read_document",
+    "read_plan", "read_top", "require_flyable", "route_problems", "scenario_document", "start_height_m",
+    "summary_lines", "thermalling_radius", "wind_vector", "write_plan",
 ]
 __all__ += ["Fallback", "GliderRisk", "PlanRisk", "fallbacks", "final_glide_height", "goal_probability"]  # planner.risk

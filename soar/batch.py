@@ -201,8 +201,9 @@ def draw(vary: dict, rng: np.random.Generator) -> dict:
 
 
 def derive(base: dict, values: dict, rng: np.random.Generator, aircraft: str | None, name: str,
-           energy_model: str | None = None) -> dict:
-    """A copy of the base scenario document with the drawn variations applied."""
+           energy_model: str | None = None, vary: dict | None = None) -> dict:
+    """A copy of the base scenario document with the drawn variations applied, and, where ``vary`` (the sweep's
+    distributions) varies the actual air, the ``[forecast]`` uncertainty those distributions give."""
     doc = {k: (dict(v) if isinstance(v, dict) else [dict(x) for x in v] if isinstance(v, list) else v)
            for k, v in base.items()}
     doc["scenario"] = dict(doc.get("scenario", {}), name=name)
@@ -229,7 +230,28 @@ def derive(base: dict, values: dict, rng: np.random.Generator, aircraft: str | N
         if "altitude_m" in g:
             g["altitude_m"] = g["altitude_m"] + offset
     _actual_air(doc, values, rng)
+    _forecast_uncertainty(doc, vary or {})
     return doc
+
+
+def _forecast_uncertainty(doc: dict, vary: dict) -> None:
+    """What the sweep's error distributions say of the forecast, as ``[forecast]`` keys (each one only where the
+    base scenario's own ``[forecast]`` does not give it): a thermal exists with probability one minus the mean
+    missing probability; its centre is off by the root-mean-square of the position error (e/sqrt(3) for a
+    uniform [0, e]); its strength varies by the factor's standard deviation over its mean."""
+    def moments(kind: str, a: float, b: float) -> tuple[float, float]:
+        return ((a + b) / 2, (b - a) / math.sqrt(12)) if kind == "uniform" else (a, b)
+
+    drawn = {}
+    if "thermal_missing_probability" in vary:
+        drawn["exists_probability"] = 1.0 - moments(*vary["thermal_missing_probability"])[0]
+    if "thermal_position_error_m" in vary:
+        drawn["position_sigma_m"] = math.hypot(*moments(*vary["thermal_position_error_m"]))
+    if "thermal_strength_error" in vary:
+        mean, sd = moments(*vary["thermal_strength_error"])
+        drawn["strength_sigma"] = sd / max(mean, 0.05)         # the factor is held to at least 0.05
+    if drawn:
+        doc["forecast"] = drawn | dict(doc.get("forecast", {}))
 
 
 def _actual_air(doc: dict, values: dict, rng: np.random.Generator) -> None:
@@ -276,7 +298,7 @@ def tasks(sweep: dict, out: Path, record: str) -> list[Task]:
                     folder = out / run_id
                     folder.mkdir(parents=True, exist_ok=True)
                     path = folder / "scenario.toml"
-                    text = tomli_w.dumps(derive(base, values, rng, aircraft, run_id, model))
+                    text = tomli_w.dumps(derive(base, values, rng, aircraft, run_id, model, sweep["vary"]))
                     path.write_text(text, encoding="utf-8")
                     seed = int(np.random.SeedSequence([sweep["seed"], sample]).generate_state(1)[0])
                     key = run_key(text, plane, seed, replan, share)

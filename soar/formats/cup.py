@@ -1,7 +1,8 @@
 """SeeYou CUP waypoint files, read and written with aerofiles, and their points in the scenario's local frame.
 
 Why CUP: pilots keep turnpoints in it (SeeYou, XCSoar, LXNav), so a scenario can name its points from such a
-file (``[scenario] waypoints = "file.cup"``, ``waypoint = "NAME"``) instead of giving local metres.
+file (``[scenario] waypoints = "file.cup"``, ``waypoint = "NAME"``) instead of giving local metres, and take
+its landable waypoints as landing fields (``[scenario] cup_landables = true``).
 
 CUP stores thousandths of a minute: a point moves by up to 0.93 m in latitude and 0.74 m in longitude at 37°
 (0.5e-3 minute) when it goes through a file. Coordinates are rounded onto that grid here before aerofiles
@@ -9,6 +10,7 @@ formats them, because its formatter prints ``60.000`` minutes for values just be
 """
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
@@ -20,7 +22,13 @@ from aerofiles.seeyou.common import WaypointStyle
 
 #: CUP style of each kind of scenario point (CUP has no thermal style: a cooling tower is the classic trigger)
 STYLE_OF_KIND = {"interest_point": WaypointStyle.NORMAL, "thermal": WaypointStyle.COOL_TOWER,
-                 "start": WaypointStyle.GLIDERSITE, "goal": WaypointStyle.AIRFIELD_GRASS}
+                 "start": WaypointStyle.GLIDERSITE, "goal": WaypointStyle.AIRFIELD_GRASS,
+                 "landing_field": WaypointStyle.OUTLANDING}
+#: SeeYou's styles of the places a glider can land: grass airfield, outlanding field, gliding site, paved airfield
+LANDABLE_STYLES = {WaypointStyle.AIRFIELD_GRASS, WaypointStyle.OUTLANDING, WaypointStyle.GLIDERSITE,
+                   WaypointStyle.AIRFIELD_SOLID}
+#: the scenario tables whose ``waypoint = "NAME"`` stands in for ``at``
+NAMED_SECTIONS = ("interest_point", "thermal", "landing_field")
 
 
 class CupError(ValueError):
@@ -43,6 +51,11 @@ def read_cup(path) -> dict[str, tuple[float, float, float]]:
     Elevations in feet are converted; a missing elevation is 0. A repeated name is an error: a scenario that
     names it could not say which point it means.
     """
+    return _points(path, _waypoints(path))
+
+
+def _waypoints(path) -> list[dict]:
+    """aerofiles' waypoint records of a CUP file (name, latitude, longitude, elevation, style, ...)."""
     path = Path(path)
     lines = _LineCounter()
     try:
@@ -52,6 +65,10 @@ def read_cup(path) -> dict[str, tuple[float, float, float]]:
         raise CupError(f"{path}: cannot read the CUP file: {error}") from error
     except (ParserError, ValueError, IndexError) as error:
         raise CupError(f"{path}:{lines.number}: cannot read the CUP file: {error}") from error
+    return waypoints
+
+
+def _points(path, waypoints: list[dict]) -> dict[str, tuple[float, float, float]]:
     points: dict[str, tuple[float, float, float]] = {}
     for w in waypoints:
         if w["name"] in points:
@@ -159,6 +176,7 @@ def scenario_points(scenario, to_geodetic: Callable[[float, float, float], tuple
         out += [point(f"{g.id}-start", "start", g.start), point(f"{g.id}-goal", "goal", g.goal)]
     out += [point(p.id, "interest_point", p.at) for p in scenario.interest_points]
     out += [point(t.id, "thermal", t.at) for t in scenario.thermals]
+    out += [point(f.id, "landing_field", f.at) for f in scenario.landing_fields]
     return out
 
 
@@ -166,41 +184,82 @@ def resolve_document(doc: dict, scenario_path, default_origin: tuple[float, floa
     """A parsed scenario TOML with every CUP name replaced by local metres, ready for the usual validation.
 
     ``[scenario] waypoints = "file.cup"`` (relative to the scenario file) names the file; ``waypoint = "NAME"``
-    stands in for ``at`` in ``[[interest_point]]`` and ``[[thermal]]``, and ``start = { waypoint = "NAME" }`` /
-    ``goal = { waypoint = "NAME" }`` for a glider's pair. The result has ``at`` / ``start`` / ``goal`` pairs and
-    no ``waypoints`` key, so every reader of the TOML (scenario loader, thermal field, batch derivation) can call
-    this first and stay as it is. Errors are one-line ``CupError``s naming the scenario file and the field.
+    stands in for ``at`` in ``[[interest_point]]``, ``[[thermal]]`` and ``[[landing_field]]``, and
+    ``start = { waypoint = "NAME" }`` / ``goal = { waypoint = "NAME" }`` for a glider's pair;
+    ``cup_landables = true`` adds a ``[[landing_field]]`` for each landable waypoint (``landable_fields``). The
+    result has ``at`` / ``start`` / ``goal`` pairs and no ``waypoints`` or ``cup_landables`` key, so every reader
+    of the TOML (scenario loader, thermal field, batch derivation) can call this first and stay as it is.
+    Errors are one-line ``CupError``s naming the scenario file and the field.
     """
     if not _shaped(doc):
         return doc                          # the scenario reader reports what is wrong with it
     head = dict(doc.get("scenario", {}))
     cup_name = head.pop("waypoints", None)
-    uses = _named_fields(doc)
+    landables = head.pop("cup_landables", False)
+    if not isinstance(landables, bool):
+        raise CupError(f"{scenario_path}: scenario.cup_landables = {landables!r}: must be true or false")
+    uses = _named_fields(doc) + (["scenario.cup_landables"] if landables else [])
     if cup_name is None:
         if uses:
             raise CupError(f"{scenario_path}: {uses[0]}: a waypoint name needs [scenario] waypoints = \"file.cup\"")
-        return doc
+        return doc if "cup_landables" not in doc.get("scenario", {}) else dict(doc, scenario=head)
     origin = head.get("origin")
     origin = (origin["lat"], origin["lon"]) if isinstance(origin, dict) else default_origin
-    local = resolve_waypoints(read_cup(Path(scenario_path).parent / str(cup_name)), origin)
+    cup_path = Path(scenario_path).parent / str(cup_name)
+    waypoints = _waypoints(cup_path)
+    local = resolve_waypoints(_points(cup_path, waypoints), origin)
     out = dict(doc, scenario=head)
-    for section in ("interest_point", "thermal"):
+    for section in NAMED_SECTIONS:
         out[section] = [_resolve_point(scenario_path, f"{section}[{i}]", t, local)
                         for i, t in enumerate(doc.get(section, []))]
+    if landables:
+        out["landing_field"] += landable_fields(doc, waypoints, local)
     out["glider"] = [_resolve_glider(scenario_path, i, g, local) for i, g in enumerate(doc.get("glider", []))]
     return {k: v for k, v in out.items() if v != [] or k in doc}
+
+
+def landable_fields(doc: dict, waypoints: list[dict], local: dict[str, tuple[float, float]]) -> list[dict]:
+    """A ``[[landing_field]]`` table (default radius) for each landable waypoint of the CUP file (SeeYou styles
+    2-5) within the local frame's range, except those a ``[[landing_field]]`` of the scenario already names. Ids
+    are the names made file-name safe, numbered on where that gives an id the scenario already has."""
+    from planner import COORDINATE_RANGE_M
+
+    named = {t.get("waypoint") for t in doc.get("landing_field", [])}
+    taken = {t.get("id") for s in ("glider", *NAMED_SECTIONS) for t in doc.get(s, [])}
+    fields = []
+    for w in waypoints:
+        x, y = local[w["name"]]
+        if (w["style"] not in LANDABLE_STYLES or w["name"] in named
+                or max(abs(x), abs(y)) > COORDINATE_RANGE_M):
+            continue
+        ident = _free_id(_safe_id(w["name"]), taken)
+        taken.add(ident)
+        fields.append({"id": ident, "at": [x, y]})
+    return fields
+
+
+def _safe_id(name: str) -> str:
+    """A CUP name as a scenario id: characters outside A-Z a-z 0-9 . _ - become '_', no leading dot, 60 at most."""
+    return re.sub(r"[^A-Za-z0-9._-]", "_", name).lstrip(".")[:60] or "field"
+
+
+def _free_id(ident: str, taken: set) -> str:
+    candidate, n = ident, 1
+    while candidate in taken or candidate == "goal":
+        n += 1
+        candidate = f"{ident}-{n}"
+    return candidate
 
 
 def _shaped(doc) -> bool:
     """Tables and arrays of tables where a scenario has them (else there is nothing to resolve safely)."""
     return (isinstance(doc, dict) and isinstance(doc.get("scenario", {}), dict)
             and all(isinstance(doc.get(s, []), list) and all(isinstance(t, dict) for t in doc.get(s, []))
-                    for s in ("interest_point", "thermal", "glider")))
+                    for s in (*NAMED_SECTIONS, "glider")))
 
 
 def _named_fields(doc: dict) -> list[str]:
-    named = [f"{s}[{i}].waypoint" for s in ("interest_point", "thermal") for i, t in enumerate(doc.get(s, []))
-             if "waypoint" in t]
+    named = [f"{s}[{i}].waypoint" for s in NAMED_SECTIONS for i, t in enumerate(doc.get(s, [])) if "waypoint" in t]
     return named + [f"glider[{i}].{end}" for i, g in enumerate(doc.get("glider", [])) for end in ("start", "goal")
                     if isinstance(g.get(end), dict)]
 
