@@ -15,6 +15,7 @@ import html
 import json
 import math
 import re
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,7 @@ from soar import html as page_html
 from soar.formats.cup import load_scenario
 from soar.pictures import png_bytes
 from soar.record.common import planned_route_3d
-from soar.summary import DIFFERENCE_SIGN, percent_error
+from soar.summary import DIFFERENCE_SIGN, GliderSummary, RunSummary, percent_error, read_summary
 
 
 def read_states(mcap_path: Path) -> dict[str, dict[str, np.ndarray]]:
@@ -109,47 +110,47 @@ def leg_rows(scenario: Scenario, route: GliderRoute, track: dict, turn_aware: Tu
     return out
 
 
-def verdict(scenario: Scenario, glider: dict, turn_aware: TurnAwareModel, wind: bool) -> tuple[str, dict]:
+def verdict(scenario: Scenario, glider: GliderSummary, turn_aware: TurnAwareModel, wind: bool) -> tuple[str, dict]:
     """Did the energy hold, and what made the arrival differ from the thesis prediction (largest term wins). Each
     cause is in metres of height, flown - predicted (``DIFFERENCE_SIGN``): they add up to the arrival difference."""
-    thesis_cruise = glider["predicted_cruise_loss_thesis_m"]
-    straight = glider["planned_arc_m"] * turn_aware.straight_loss_per_metre()
+    thesis_cruise = glider.predicted_cruise_loss_thesis_m
+    straight = glider.planned_arc_m * turn_aware.straight_loss_per_metre()
     causes = {
         "glide ratio (planned against the measured polar)": thesis_cruise - straight,
-        "turning sink": straight - glider["predicted_cruise_loss_turn_aware_m"],
-        "lift and sink met en route": glider["lift_en_route_m"],
-        "thermal gains (achieved against planned)": sum(t["achieved_gain_m"] - t["planned_gain_m"]
-                                                         for t in glider["thermals"]),
+        "turning sink": straight - glider.predicted_cruise_loss_turn_aware_m,
+        "lift and sink met en route": glider.lift_en_route_m,
+        "thermal gains (achieved against planned)": sum(t.achieved_gain_m - t.planned_gain_m
+                                                         for t in glider.thermals),
     }
-    difference = glider["final_height_m"] - glider["predicted_arrival_height_m"]
+    difference = glider.final_height_m - glider.predicted_arrival_height_m
     causes["wind" if wind else "tracking and the rest"] = difference - sum(causes.values())
     dominant = max(causes, key=lambda k: abs(causes[k]))
-    margin = glider["final_height_m"] - scenario.planner.reserve_m
-    held = glider["outcome"] == "goal" and margin >= 0
-    text = (f"{'held' if held else 'did NOT hold'}: {glider['outcome']}, arrival {glider['final_height_m']:.1f} m "
+    margin = glider.final_height_m - scenario.planner.reserve_m
+    held = glider.outcome == "goal" and margin >= 0
+    text = (f"{'held' if held else 'did NOT hold'}: {glider.outcome}, arrival {glider.final_height_m:.1f} m "
             f"({margin:+.1f} m against the {scenario.planner.reserve_m:.0f} m reserve) where the thesis model "
-            f"predicted {glider['predicted_arrival_height_m']:.1f} m (flown - predicted {difference:+.1f} m); the "
+            f"predicted {glider.predicted_arrival_height_m:.1f} m (flown - predicted {difference:+.1f} m); the "
             f"largest cause is {dominant} ({causes[dominant]:+.1f} m)")
     return text, causes
 
 
-def flown_legs(route: GliderRoute, track: dict, glider: dict) -> list[dict]:
+def flown_legs(route: GliderRoute, track: dict, glider: GliderSummary) -> list[dict]:
     """Height at the start and end of each leg as flown (a leg into a thermal ends at its entry, the next starts
     at its exit), with the leg's time and the lift the air gave on it; legs never reached are left out."""
     mode, leg, h, t, w = track["mode"], track["leg"], track["height_m"], track["t"], track["updraft_mps"]
-    visits = {v["id"]: v for v in glider["thermals"]}
-    rows, height = [], glider["start_height_m"]
+    visits = {v.id: v for v in glider.thermals}
+    rows, height = [], glider.start_height_m
     for j, planned in enumerate(route.legs):
         on = (leg == j) & (mode != Mode.THERMAL)
         if not on.any() or height is None:
             break
         later = np.flatnonzero(leg > j)
         if planned.end_id in visits:
-            end, after = visits[planned.end_id]["entry_height_m"], visits[planned.end_id]["exit_height_m"]
+            end, after = visits[planned.end_id].entry_height_m, visits[planned.end_id].exit_height_m
         elif len(later):
             end = after = float(h[later[0]])
         else:
-            end, after = glider["final_height_m"], None
+            end, after = glider.final_height_m, None
         steps = on[1:] & on[:-1]
         rows.append({"start_m": height, "end_m": end, "time_s": float(np.sum(np.diff(t)[steps])),
                      "lift_m": float(np.sum((0.5 * (w[1:] + w[:-1]) * np.diff(t))[steps]))})
@@ -157,7 +158,7 @@ def flown_legs(route: GliderRoute, track: dict, glider: dict) -> list[dict]:
     return rows
 
 
-def height_rows(route: GliderRoute, track: dict, glider: dict) -> list[dict]:
+def height_rows(route: GliderRoute, track: dict, glider: GliderSummary) -> list[dict]:
     """The per-leg heights table: the plan's prediction (physical model) against the flight."""
     rows = []
     for planned, flown, predicted in zip(route.legs, flown_legs(route, track, glider), route.prediction.legs):
@@ -169,19 +170,19 @@ def height_rows(route: GliderRoute, track: dict, glider: dict) -> list[dict]:
     return rows
 
 
-def height_verdict(scenario: Scenario, route: GliderRoute, glider: dict, legs: list[dict]) -> tuple[str, dict]:
+def height_verdict(scenario: Scenario, route: GliderRoute, glider: GliderSummary, legs: list[dict]) -> tuple[str, dict]:
     """Did the predicted heights hold, and which leg or climb made the arrival differ most from the plan."""
     predicted = route.prediction
     causes = {f"cruise on leg {r['leg']}": r["diff"] for r in legs}
-    for t in glider["thermals"]:
-        expected = predicted.thermal(t["id"]).gain_m if any(p.id == t["id"] for p in predicted.thermals) else 0.0
-        causes[f"climb in {t['id']} (achieved against predicted gain)"] = t["achieved_gain_m"] - expected
-    difference = glider["final_height_m"] - predicted.arrival_height_m
+    for t in glider.thermals:
+        expected = predicted.thermal(t.id).gain_m if any(p.id == t.id for p in predicted.thermals) else 0.0
+        causes[f"climb in {t.id} (achieved against predicted gain)"] = t.achieved_gain_m - expected
+    difference = glider.final_height_m - predicted.arrival_height_m
     causes["where the flight stopped, and the rest"] = difference - sum(causes.values())
     dominant = max(causes, key=lambda k: abs(causes[k]))
-    margin = glider["final_height_m"] - scenario.planner.reserve_m
-    held = glider["outcome"] == "goal" and margin >= 0
-    text = (f"{'held' if held else 'did NOT hold'}: {glider['outcome']}, arrival {glider['final_height_m']:.1f} m "
+    margin = glider.final_height_m - scenario.planner.reserve_m
+    held = glider.outcome == "goal" and margin >= 0
+    text = (f"{'held' if held else 'did NOT hold'}: {glider.outcome}, arrival {glider.final_height_m:.1f} m "
             f"({margin:+.1f} m against the {scenario.planner.reserve_m:.0f} m reserve) where the plan predicted "
             f"{predicted.arrival_height_m:.1f} m (flown - predicted {difference:+.1f} m); the largest cause is "
             f"{dominant} ({causes[dominant]:+.1f} m)")
@@ -307,19 +308,19 @@ def _strength(thermal) -> str:
     return f"{unit} {thermal.strength_mps:.2f} m/s"
 
 
-def _air_rows(scenario: Scenario, summary: dict) -> list[dict]:
+def _air_rows(scenario: Scenario, summary: RunSummary) -> list[dict]:
     """One row per thermal visit: forecast against actual against estimated (see AIR_NOTE)."""
     forecast, actual = {t.id: t for t in scenario.thermals}, scenario.actual_air
     rows = []
-    for g in summary["gliders"]:
-        for t in g["thermals"]:
-            real = actual.thermal(t["id"])
-            offset = (math.dist(t["forecast_centre"], t["actual_centre"])
-                      if t.get("forecast_centre") and t.get("actual_centre") else None)
-            rows.append({**t, "glider": g["id"],
-                         "forecast": _strength(forecast[t["id"]]) if t["id"] in forecast else "none (met in flight)",
+    for g in summary.gliders:
+        for t in g.thermals:
+            real = actual.thermal(t.id)
+            offset = (math.dist(t.forecast_centre, t.actual_centre)
+                      if t.forecast_centre and t.actual_centre else None)
+            rows.append({**asdict(t), "glider": g.id,
+                         "forecast": _strength(forecast[t.id]) if t.id in forecast else "none (met in flight)",
                          "actual": _strength(real) if real else "none", "offset_m": offset,
-                         "found": "yes" if t.get("found") else "no"})
+                         "found": "yes" if t.found else "no"})
     return rows
 
 
@@ -327,20 +328,20 @@ def _cells(row: dict, columns) -> list[str]:
     return [fmt.format(row[key]) if row.get(key) is not None else "-" for key, _, fmt in columns]
 
 
-def _arrival_rows(scenario: Scenario, summary: dict) -> list[dict]:
-    return [{"id": g["id"], "start": g["start_height_m"], "predicted": g["predicted_arrival_height_m"],
-             "flown": g["final_height_m"], "difference": g["final_height_m"] - g["predicted_arrival_height_m"],
-             "margin": g["final_height_m"] - scenario.planner.reserve_m, "outcome": g["outcome"],
-             "model": g.get("energy_model", "thesis")} for g in summary["gliders"]]
+def _arrival_rows(scenario: Scenario, summary: RunSummary) -> list[dict]:
+    return [{"id": g.id, "start": g.start_height_m, "predicted": g.predicted_arrival_height_m,
+             "flown": g.final_height_m, "difference": g.final_height_m - g.predicted_arrival_height_m,
+             "margin": g.final_height_m - scenario.planner.reserve_m, "outcome": g.outcome,
+             "model": g.energy_model} for g in summary.gliders]
 
 
-def _thermal_rows(route: GliderRoute, glider: dict) -> list[dict]:
+def _thermal_rows(route: GliderRoute, glider: GliderSummary) -> list[dict]:
     """The flown thermals, with the plan's prediction of each beside it (physical model)."""
     predicted = {t.id: t for t in route.prediction.thermals} if route.prediction is not None else {}
     rows = []
-    for t in glider["thermals"]:
-        p = predicted.get(t["id"])
-        rows.append(t | ({"predicted_entry_m": p.entry_height_m, "predicted_climb_mps": p.climb_mps,
+    for t in glider.thermals:
+        p = predicted.get(t.id)
+        rows.append(asdict(t) | ({"predicted_entry_m": p.entry_height_m, "predicted_climb_mps": p.climb_mps,
                           "predicted_time_s": p.time_s} if p else {}))
     return rows
 
@@ -371,13 +372,13 @@ def glider_section(scenario, route: GliderRoute, glider, track, turn_aware, wind
     heights = height_rows(route, track, glider) if route.prediction is not None else []
     text, causes = (height_verdict(scenario, route, glider, heights) if route.prediction is not None
                     else verdict(scenario, glider, turn_aware, wind))
-    air = glider["air_relative_cruise_loss_m"]
+    air = glider.air_relative_cruise_loss_m
     return {
-        "id": glider["id"], "legs": legs, "heights": heights, "verdict": text, "causes": causes,
+        "id": glider.id, "legs": legs, "heights": heights, "verdict": text, "causes": causes,
         "thermals": _thermal_rows(route, glider),
-        "thesis_cruise_err_pct": percent_error(glider["predicted_cruise_loss_thesis_m"], air),
-        "turn_aware_cruise_err_pct": percent_error(glider["predicted_cruise_loss_turn_aware_m"], air),
-        "height_png": height_picture(scenario, route, track, turn_aware, glider["start_height_m"]),
+        "thesis_cruise_err_pct": percent_error(glider.predicted_cruise_loss_thesis_m, air),
+        "turn_aware_cruise_err_pct": percent_error(glider.predicted_cruise_loss_turn_aware_m, air),
+        "height_png": height_picture(scenario, route, track, turn_aware, glider.start_height_m),
     }
 
 
@@ -423,16 +424,17 @@ def safe_name(glider_id: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]", "_", glider_id).lstrip(".") or "_"
 
 
-def _read_summary(path: Path) -> dict:
-    summary = json.loads(path.read_text(encoding="utf-8"))
-    if not isinstance(summary, dict) or not isinstance(summary.get("gliders"), list):
+def _raw_summary(path: Path) -> dict:
+    """summary.json as plain JSON: the partial report takes what it can of a file the types refuse."""
+    document = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(document, dict) or not isinstance(document.get("gliders"), list):
         raise ValueError("no gliders list")
-    return summary
+    return document
 
 
 def _full_report(folder: Path, scenario_path, problems: list[str], tracks: dict | None = None) -> tuple[str, str]:
     plan = read_plan(folder / "plan.json")
-    summary = _read_summary(folder / "summary.json")
+    summary = read_summary(folder / "summary.json")
     scenario_file = Path(scenario_path) if scenario_path else _attached_scenario(folder)
     scenario = load_scenario(scenario_file)
     air = ThermalField.actual(scenario)          # the air the flight met
@@ -442,17 +444,17 @@ def _full_report(folder: Path, scenario_path, problems: list[str], tracks: dict 
     tracks = finite_tracks(tracks, problems)
     turn_aware = TurnAwareModel(load_polar(scenario.aircraft), scenario.planner.cruise_speed_mps)
     wind = bool(np.any(air.wind))
-    reached = {i for g in summary["gliders"] for i in g["interest_points_reached"]}
+    reached = {i for g in summary.gliders for i in g.interest_points_reached}
     gliders, sections = [], []
-    for g in summary["gliders"]:
+    for g in summary.gliders:
         try:
-            sections.append(glider_section(scenario, plan.route(g["id"]), g, tracks[g["id"]], turn_aware, wind))
+            sections.append(glider_section(scenario, plan.route(g.id), g, tracks[g.id], turn_aware, wind))
             gliders.append(g)
         except Exception as exc:       # no track, no route, a field missing: the others are still reported
-            problems.append(_problem(f"glider {g.get('id')}", exc))
+            problems.append(_problem(f"glider {g.id}", exc))
     if not sections:
         raise ValueError("no glider could be reported in full")
-    summary = {**summary, "gliders": gliders}
+    summary = replace(summary, gliders=gliders)
     pictures = {"report_map.png": map_picture(scenario, plan, tracks, air, reached, replanned_versions(folder))}
     pictures |= {f"report_height_{s['id']}.png": s["height_png"] for s in sections}
     for name, data in pictures.items():
@@ -492,12 +494,12 @@ def _partial_report(folder: Path, scenario_path, problems: list[str]) -> tuple[s
     """What can be said of a run whose files are not all there: per glider, the recovered flight (samples, last
     time and height, distance flown), the outcome when the summary has it, and the pictures that can be drawn."""
     plan = _attempt(problems, "plan.json", lambda: read_plan(folder / "plan.json"))
-    summary = _attempt(problems, "summary.json", lambda: _read_summary(folder / "summary.json"))
+    summary = _attempt(problems, "summary.json", lambda: _raw_summary(folder / "summary.json"))
     scenario = _attempt(problems, "scenario", lambda: load_scenario(
         Path(scenario_path) if scenario_path else _attached_scenario(folder)))
     tracks = _attempt(problems, "flight.mcap", lambda: read_states_checked(folder / "flight.mcap")[0]) or {}
     tracks = finite_tracks(tracks, [])
-    outcomes = {g.get("id"): g for g in (summary or {}).get("gliders", []) if isinstance(g, dict)}
+    outcomes = {entry.get("id"): entry for entry in (summary or {}).get("gliders", []) if isinstance(entry, dict)}
     ids = list(dict.fromkeys([r.id for r in plan.routes.gliders] if plan and plan.routes else []
                              + list(outcomes) + list(tracks)))
     name = scenario.name if scenario else (plan.scenario if plan else folder.name)
@@ -556,14 +558,14 @@ def _attached_scenario(folder: Path) -> Path:
     raise FileNotFoundError(f"{folder / 'flight.mcap'} has no scenario attachment")
 
 
-def _summary_rows(summary: dict, sections: list[dict]) -> list[dict]:
+def _summary_rows(summary: RunSummary, sections: list[dict]) -> list[dict]:
     rows = []
-    for g, s in zip(summary["gliders"], sections):
-        rows.append({"id": g["id"], "outcome": g["outcome"], "thesis": g["predicted_cruise_loss_thesis_m"],
-                     "turn": g["predicted_cruise_loss_turn_aware_m"], "air": g["air_relative_cruise_loss_m"],
+    for g, s in zip(summary.gliders, sections):
+        rows.append({"id": g.id, "outcome": g.outcome, "thesis": g.predicted_cruise_loss_thesis_m,
+                     "turn": g.predicted_cruise_loss_turn_aware_m, "air": g.air_relative_cruise_loss_m,
                      "thesis_pct": s["thesis_cruise_err_pct"], "turn_pct": s["turn_aware_cruise_err_pct"],
-                     "flown_total": g["flown_height_loss_m"], "pred_total": g["predicted_height_loss_m"],
-                     "pred_total_turn": g["predicted_height_loss_turn_aware_m"], "final": g["final_height_m"]})
+                     "flown_total": g.flown_height_loss_m, "pred_total": g.predicted_height_loss_m,
+                     "pred_total_turn": g.predicted_height_loss_turn_aware_m, "final": g.final_height_m})
     return rows
 
 
@@ -575,8 +577,8 @@ SUMMARY_COLUMNS = [("id", "glider", "{}"), ("outcome", "outcome", "{}"), ("thesi
                    ("flown_total", "flown total loss m", "{:.1f}"), ("final", "arrival height m", "{:.1f}")]
 
 
-def _intro(scenario: Scenario, summary: dict) -> str:
-    return (f"Scenario {scenario.name}, aircraft {summary['aircraft']}, seed {summary['seed']}. Cruise = all but "
+def _intro(scenario: Scenario, summary: RunSummary) -> str:
+    return (f"Scenario {scenario.name}, aircraft {summary.aircraft}, seed {summary.seed}. Cruise = all but "
             f"circling in thermals; the models predict the air-relative loss (flown loss plus the lift met on the "
             f"way). Planned glide ratio {scenario.planner.glide_ratio:.1f}, cruise {scenario.planner.cruise_speed_mps:.1f} m/s. "
             + DIFFERENCE_SIGN)
@@ -592,29 +594,29 @@ REPLAN_COLUMNS = [("t_s", "t s", "{:.0f}"), ("glider", "glider", "{}"), ("trigge
                   ("plan", "plan", "{}")]
 
 
-def _replan_rows(summary: dict) -> list[dict]:
+def _replan_rows(summary: RunSummary) -> list[dict]:
     return [{**r, "before": " ".join(r["before"]),
              "after": " ".join(r["after"]) + (f" (landing: {r['landing']})" if r.get("landing") else "")}
-            for r in summary.get("replans", [])]
+            for r in summary.replans]
 
 
-def _md_replans(summary: dict) -> list[str]:
+def _md_replans(summary: RunSummary) -> list[str]:
     rows = _replan_rows(summary)
     return ["## Replans", "", "Each replan in flight (dotted on the map: the plan flown after it).", "",
             _md_table(rows, REPLAN_COLUMNS), ""] if rows else []
 
 
-def _markdown(scenario: Scenario, summary: dict, sections: list[dict]) -> str:
+def _markdown(scenario: Scenario, summary: RunSummary, sections: list[dict]) -> str:
     out = [f"# Energy report: {scenario.name}", "", _intro(scenario, summary), "", "## Arrival heights", "",
            _md_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS), "", *_md_air(scenario, summary),
            *_md_replans(summary),
            "![map](report_map.png)", "",
            "## Cruise loss by model", "", CRUISE_NOTE, "", _md_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), ""]
-    for g, s in zip(summary["gliders"], sections):
-        out += [f"## Glider {g['id']}", "", f"**Verdict:** {s['verdict']}.", "",
+    for g, s in zip(summary.gliders, sections):
+        out += [f"## Glider {g.id}", "", f"**Verdict:** {s['verdict']}.", "",
                 f"Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % of the flown air-relative cruise loss; "
                 f"thesis model: {s['thesis_cruise_err_pct']:+.1f} %.", "",
-                f"![height](report_height_{g['id']}.png)", ""]
+                f"![height](report_height_{g.id}.png)", ""]
         if s["heights"]:
             out += ["### Heights by leg (the plan's physical model against the flight)", "",
                     _md_table(s["heights"], HEIGHT_COLUMNS), ""]
@@ -625,7 +627,7 @@ def _markdown(scenario: Scenario, summary: dict, sections: list[dict]) -> str:
     return "\n".join(out)
 
 
-def _md_air(scenario: Scenario, summary: dict) -> list[str]:
+def _md_air(scenario: Scenario, summary: RunSummary) -> list[str]:
     rows = _air_rows(scenario, summary)
     return ["## Thermals: forecast, actual and found", "", AIR_NOTE, "", _md_table(rows, AIR_COLUMNS), ""] if rows else []
 
@@ -634,37 +636,37 @@ def _reference(section: dict) -> str:
     return "plan's predicted arrival" if section["heights"] else "thesis prediction"
 
 
-def _html_air(scenario: Scenario, summary: dict) -> list[str]:
+def _html_air(scenario: Scenario, summary: RunSummary) -> list[str]:
     rows = _air_rows(scenario, summary)
     return ["<h3>Thermals: forecast, actual and found</h3>", f"<p>{html.escape(AIR_NOTE)}</p>",
             _html_table(rows, AIR_COLUMNS)] if rows else []
 
 
-def _html(scenario: Scenario, summary: dict, sections: list[dict], pictures: dict) -> str:
+def _html(scenario: Scenario, summary: RunSummary, sections: list[dict], pictures: dict) -> str:
     """Summary (a card per glider, the arrival heights) first, then the map and height profiles, then each
     glider's tables."""
     def card(g: dict, s: dict) -> str:
         lines = [f"<b>Verdict:</b> {html.escape(s['verdict'])}.",
                  f"Turn-aware model: {s['turn_aware_cruise_err_pct']:+.1f} % of the flown air-relative cruise loss; "
                  f"thesis model: {s['thesis_cruise_err_pct']:+.1f} %."]
-        return page_html.card(f"Glider {g['id']}: {g['outcome']}", f"arrival {g['final_height_m']:.1f} m", lines,
-                              g["outcome"] == "goal" and g["final_height_m"] >= scenario.planner.reserve_m)
+        return page_html.card(f"Glider {g.id}: {g.outcome}", f"arrival {g.final_height_m:.1f} m", lines,
+                              g.outcome == "goal" and g.final_height_m >= scenario.planner.reserve_m)
 
     figures = [page_html.figure("report_map.png", pictures["report_map.png"],
                                 "Planned routes and flown tracks over the updraft field")]
-    figures += [page_html.figure(f"report_height_{g['id']}.png", pictures[f"report_height_{g['id']}.png"],
-                                 f"Glider {g['id']}: height against planned arc length") for g in summary["gliders"]]
+    figures += [page_html.figure(f"report_height_{g.id}.png", pictures[f"report_height_{g.id}.png"],
+                                 f"Glider {g.id}: height against planned arc length") for g in summary.gliders]
     parts = [f'<p class="intro">{html.escape(_intro(scenario, summary))}</p>', "<h2>Summary</h2>",
-             '<div class="cards">' + "".join(card(g, s) for g, s in zip(summary["gliders"], sections)) + "</div>",
+             '<div class="cards">' + "".join(card(g, s) for g, s in zip(summary.gliders, sections)) + "</div>",
              "<h3>Arrival heights</h3>", _html_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS),
              *_html_air(scenario, summary),
              *(["<h3>Replans</h3>", _html_table(_replan_rows(summary), REPLAN_COLUMNS)] if _replan_rows(summary) else []),
              "<h2>Map and height profiles</h2>", '<div class="figs">' + "".join(figures) + "</div>",
              "<h2>Cruise loss by model</h2>", f"<p>{html.escape(CRUISE_NOTE)}</p>",
              _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS)]
-    for g, s in zip(summary["gliders"], sections):
+    for g, s in zip(summary.gliders, sections):
         causes = "".join(f"<li>{html.escape(k)}: {v:+.1f}</li>" for k, v in s["causes"].items())
-        parts.append(f"<h2>Glider {html.escape(g['id'])}</h2>")
+        parts.append(f"<h2>Glider {html.escape(g.id)}</h2>")
         if s["heights"]:
             parts += ["<h3>Heights by leg (the plan's physical model against the flight)</h3>",
                       _html_table(s["heights"], HEIGHT_COLUMNS)]
