@@ -231,8 +231,13 @@ def explain_infeasible(scenario: Scenario, problem: VspProblem, where: str = "")
         searched = " (no chain of thermals found that brings them home)"
     hopeless = [g.id for g, ok in zip(scenario.gliders, reaches) if not ok]
     if hopeless:
+        unit = "height" if scenario.planner.energy_model == "physical" else "range"
+        short = [f"{g.id} needs {problem.start_goal[i] - problem.energy[i]:.0f} m more {unit} for the direct glide"
+                 for i, (g, ok) in enumerate(zip(scenario.gliders, reaches))
+                 if not ok and problem.start_goal[i] > problem.energy[i]]
         return (f"no feasible plan: glider(s) {', '.join(hopeless)} cannot reach the goal "
-                f"whatever thermals they are given{' ' + where if where else ''}{searched}")
+                f"whatever thermals they are given{' ' + where if where else ''}{searched}"
+                + (f" ({'; '.join(short)})" if short else ""))
     needy = [g.id for i, g in enumerate(scenario.gliders) if problem.start_goal[i] > problem.energy[i]]
     return (f"no feasible plan: glider(s) {', '.join(needy)} each need a thermal to reach the goal, "
             "and they cannot all have one (a thermal serves one glider)")

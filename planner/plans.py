@@ -16,6 +16,7 @@ import numpy as np
 
 from planner.ph.quintic import PHQuintic
 from planner.prediction import LegPrediction, RoutePrediction, ThermalPrediction
+from planner.risk import Fallback, GliderRisk, PlanRisk
 from planner.routes import GliderRoute, Leg, RoutePlan, Violation
 from planner.scenario import Scenario, ScenarioError
 
@@ -56,44 +57,6 @@ class Visits:
     unvisited_score: float = 0.0
 
     def glider(self, glider_id: str) -> GliderVisits:
-        return next(g for g in self.gliders if g.id == glider_id)
-
-
-@dataclass(frozen=True)
-class Fallback:
-    """The best safe landing from one waypoint: ``id`` is "goal" or a landing field's, ``margin_m`` the height
-    above the reserve a final glide arrives there with (negative: no safe landing in reach with the reserve)."""
-
-    id: str
-    margin_m: float
-
-    @property
-    def in_reach(self) -> bool:
-        return self.margin_m >= 0.0
-
-
-@dataclass(frozen=True)
-class GliderRisk:
-    """One glider's risk: its goal probability, and its fallback at the start and on arriving at each leg's end
-    (None where no landing can be reached at any height: the wind beats the glider towards every one)."""
-
-    id: str
-    goal_probability: float
-    fallbacks: tuple[Fallback | None, ...]
-
-
-@dataclass(frozen=True)
-class PlanRisk:
-    """The plan's risk: how it was planned (``mode``, ``min_goal_probability``), each glider's assessment, and
-    the gliders for which no plan reached ``min_goal_probability`` (their plan is the one of highest goal
-    probability found)."""
-
-    mode: str
-    min_goal_probability: float | None
-    gliders: tuple[GliderRisk, ...]
-    unmet: tuple[str, ...] = ()
-
-    def glider(self, glider_id: str) -> GliderRisk:
         return next(g for g in self.gliders if g.id == glider_id)
 
 
@@ -192,17 +155,19 @@ def plan_to_dict(plan: Plan) -> dict:
     return document
 
 
-def plan_json(plan: Plan) -> str:
-    return json.dumps(finite_or_null(plan_to_dict(plan)), indent=2, allow_nan=False) + "\n"
+def plan_json(plan: Plan, scenario_digest: str | None = None) -> str:
+    document = plan_to_dict(plan) | ({"scenario_digest": scenario_digest} if scenario_digest else {})
+    return json.dumps(finite_or_null(document), indent=2, allow_nan=False) + "\n"
 
 
-def write_plan(plan: Plan, path: str | Path) -> Path:
+def write_plan(plan: Plan, path: str | Path, scenario_digest: str | None = None) -> Path:
     """Write plan.json through a temporary file and a rename (a kill or a full disk never leaves half a plan);
-    an OSError names the path."""
+    an OSError names the path. ``scenario_digest``, when given, records which scenario (as read) the plan is
+    for, so that ``soar fly`` can tell a plan it may reuse."""
     import os
 
     path = Path(path)
-    text = plan_json(plan)
+    text = plan_json(plan, scenario_digest)
     tmp = path.with_name(f".partial-{path.name}")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

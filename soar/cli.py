@@ -12,6 +12,7 @@ the traceback with COOPSOAR_DEBUG=1), 130 Ctrl-C,
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import sys
@@ -26,6 +27,7 @@ from planner.scenario import ScenarioError
 from planner.vsp import SOLVERS, ProblemTooLarge, lns_options
 from sim.params import AircraftError, check_flyable
 from soar.formats.cup import load_scenario
+from soar.mission import planned_here, scenario_digest
 
 EXIT_DAMAGED = 1
 EXIT_BAD_INPUT = 2
@@ -42,7 +44,7 @@ def _plan(args: argparse.Namespace) -> int:
     with lns_options(time_limit=args.time_limit, seed=args.seed, iterations=args.iterations):
         result = planner.plan(scenario, args.solver, args.vsp_only)
     out = Path(args.output) if args.output else Path("out") / scenario.name / "plan.json"
-    write_plan(result, out)
+    write_plan(result, out, scenario_digest(args.scenario))
     print("\n".join(summary_lines(result) + _large_mission_lines(result)))
     print(f"wrote {out}")
     if args.png:
@@ -84,10 +86,56 @@ def _import_top(args: argparse.Namespace) -> int:
 
 
 def _add_large_mission_options(plan: argparse.ArgumentParser) -> None:
-    plan.add_argument("--time-limit", type=float, metavar="S",
+    plan.add_argument("--time-limit", type=positive_number, metavar="S",
                       help="lns: wall-clock cap in seconds (default 5; runs stopped by it may not reproduce)")
-    plan.add_argument("--seed", type=int, help="lns: random seed (default 0)")
-    plan.add_argument("--iterations", type=int, help="lns: stop after this many iterations (reproducible)")
+    plan.add_argument("--seed", type=seed_number, help="lns: random seed (default 0)")
+    plan.add_argument("--iterations", type=positive_integer, help="lns: stop after this many iterations (reproducible)")
+
+
+def _number(text: str, low: float = 0.0, high: float = math.inf, low_included: bool = False) -> float:
+    """An option's finite number in (low, high), or [low, high) with ``low_included``; anything else is an
+    ArgumentTypeError, which argparse reports in one line with exit 2."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    above = value >= low if low_included else value > low
+    if not (math.isfinite(value) and above and value < high):
+        bounds = f"{'>=' if low_included else '>'} {low:g}" + (f" and < {high:g}" if math.isfinite(high) else "")
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number {bounds}")
+    return value
+
+
+def positive_number(text: str) -> float:
+    return _number(text)
+
+
+def height_number(text: str) -> float:
+    return _number(text, low_included=True)
+
+
+def bank_angle(text: str) -> float:
+    return _number(text, high=90.0)
+
+
+def _integer(text: str, low: int, high: int | None = None) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < low or (high is not None and value > high):
+        raise argparse.ArgumentTypeError(f"{text!r} must be {low} or more" if high is None
+                                         else f"{text!r} must be from {low} to {high}")
+    return value
+
+
+def positive_integer(text: str) -> int:
+    return _integer(text, 1)
+
+
+def seed_number(text: str) -> int:
+    """A seed: 0 to 2**32 - 1 (what every random generator of ours takes)."""
+    return _integer(text, 0, 2 ** 32 - 1)
 
 
 def _add_import_top(commands) -> None:
@@ -103,28 +151,97 @@ def _fly(args: argparse.Namespace) -> int:
     from soar.report import build_report
     from soar.summary import summary_table
 
-    mode = args.rerun[0]
-    if mode not in ("save", "spawn", "connect", "off") or (mode == "connect") != (len(args.rerun) == 2) \
-            or (mode != "connect" and len(args.rerun) != 1):
-        print(f"error: --rerun {' '.join(args.rerun)}: give save, spawn, connect ADDR or off", file=sys.stderr)
+    mode, live = args.rerun
+    if (problem := environment_problem()) is not None:
+        print(f"error: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
     out = Path(args.output) if args.output else Path("out") / load_scenario(args.scenario).name
-    live = tuple(args.rerun) if mode in ("spawn", "connect") else ()
-    result = run_mission(args.scenario, out, args.seed, args.plan, "mcap" if mode == "off" else "all", live,
+    plan = args.plan or planned_here(out, scenario_digest(args.scenario))
+    if plan is not None and args.plan is None:
+        print(f"flying {plan}, which soar plan wrote for this scenario"
+              + ("" if args.replan == "off" else " (replanning in flight from there)"))
+    problems: list[str] = []
+
+    def report(result) -> None:                        # part of the run: written before the run counts as complete
+        tracks = {f.id: f.records for f in result.flights}            # just flown: no need to read the MCAP back
+        problems.extend(build_report(result.folder, args.scenario, with_problems=True, tracks=tracks)[2])
+
+    result = run_mission(args.scenario, out, args.seed, plan, "mcap" if mode == "off" else "all", live,
                          overwrite=args.overwrite, replan=args.replan == "on",
-                         share_thermals=args.share_thermals == "on")
+                         share_thermals=args.share_thermals == "on", then=report)
     print("\n".join(summary_table(result.summary)))
     print(f"wrote {out / 'summary.json'}")
-    tracks = {f.id: f.records for f in result.flights}                 # just flown: no need to read the MCAP back
-    md, page, problems = build_report(out, args.scenario, with_problems=True, tracks=tracks)
     for line in problems:
         print(f"report: {line}", file=sys.stderr)
-    print(f"wrote {page}")
+    print(f"wrote {out / 'report.html'}")
     return 0 if result.all_at_goal else EXIT_FLIGHT_FAILED
+
+
+RERUN_MODES = ("save", "spawn", "connect ADDR", "off")
+
+
+def rerun_mode(text: str) -> tuple[str, tuple]:
+    """``--rerun``'s value as (mode, what the recorder streams live to); ``connect ADDR`` arrives as one value
+    (``joined_rerun``). ADDR is HOST:PORT or a rerun URL (rerun+http://HOST:PORT/proxy), checked here, before
+    anything is written."""
+    mode, _, address = text.partition(" ")
+    if mode in ("save", "off") and not address:
+        return mode, ()
+    if mode == "spawn" and not address:
+        return mode, ("spawn",)
+    if mode == "connect" and address:
+        return mode, ("connect", rerun_address(address))
+    raise argparse.ArgumentTypeError(f"{text!r}: give one of {', '.join(RERUN_MODES)}")
+
+
+def rerun_address(text: str) -> str:
+    from urllib.parse import urlsplit
+
+    url = text if "://" in text else f"rerun+http://{text}/proxy"
+    try:
+        parts = urlsplit(url)
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme not in ("rerun", "rerun+http", "rerun+https") or not parts.hostname or port is None:
+        raise argparse.ArgumentTypeError(f"connect {text!r}: give the viewer's HOST:PORT (e.g. 127.0.0.1:9876) or "
+                                         "its URL rerun+http://HOST:PORT/proxy")
+    return url
+
+
+def joined_rerun(argv: list[str]) -> list[str]:
+    """``--rerun connect ADDR`` made one value, so that ``--rerun`` takes exactly one and never the scenario."""
+    argv = list(argv)
+    for i in range(len(argv) - 2):
+        if argv[i] == "--rerun" and argv[i + 1] == "connect" and not argv[i + 2].startswith("-"):
+            argv[i + 1:i + 3] = [f"connect {argv[i + 2]}"]
+            break
+    return argv
+
+
+#: Environment settings read as numbers: each a finite number > 0 when set.
+NUMERIC_ENVIRONMENT = ("COOPSOAR_RRD_FLUSH_S",)
+
+
+def environment_problem() -> str | None:
+    """What is wrong with a numeric environment setting, or None: checked before a flight writes anything."""
+    for name in NUMERIC_ENVIRONMENT:
+        text = os.environ.get(name)
+        if text is None:
+            continue
+        try:
+            positive_number(text)
+        except argparse.ArgumentTypeError as exc:
+            return f"environment {name}={text!r}: {str(exc).removeprefix(repr(text) + ' ')}"
+    return None
 
 
 def _batch(args: argparse.Namespace) -> int:
     from soar.batch import read_results, run_batch
+
+    if (problem := environment_problem()) is not None:
+        print(f"error: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
     path = run_batch(args.sweep, args.output or Path("out") / Path(args.sweep).stem, workers=args.workers,
                      scheduler=args.scheduler, dask_local=args.dask_local, record=args.record)
@@ -143,6 +260,9 @@ def _batch(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from soar.report import build_report
 
+    if (problem := folder_problem(args.folder)) is not None:
+        print(f"error: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     md, page, problems = build_report(args.folder, args.scenario, with_problems=True)
     for line in problems:
         print(f"report: {line}", file=sys.stderr)
@@ -153,9 +273,20 @@ def _report(args: argparse.Namespace) -> int:
 def _check(args: argparse.Namespace) -> int:
     from soar.record.check import check_run
 
+    if (problem := folder_problem(args.folder)) is not None:
+        print(f"error: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     lines, complete = check_run(args.folder)
     print("\n".join(lines))
     return 0 if complete else 1
+
+
+def folder_problem(folder: str) -> str | None:
+    """Why a run folder given to check or report is not one (bad input, exit 2), or None."""
+    path = Path(folder)
+    if path.is_dir():
+        return None
+    return f"{folder}: not a folder (give a run folder)" if path.exists() else f"{folder}: no such folder"
 
 
 def _polar(args: argparse.Namespace) -> int:
@@ -166,13 +297,13 @@ def _polar(args: argparse.Namespace) -> int:
 
     aircraft_dir(args.aircraft)                       # unknown aircraft: one-line error before any work
     document = measure_polar(args.aircraft, args.bank_limit)
-    out = write_polar(document, args.output or polar_file(args.aircraft))
+    out = write_polar(document, args.output or f"polar-{args.aircraft}.toml")   # never into the installed package
     print(f"{args.aircraft}: best L/D {document['best_glide_ratio']:.2f} at {document['best_glide_speed_mps']:.2f} m/s, "
           f"min sink {document['min_sink_mps']:.3f} m/s at {document['min_sink_speed_mps']:.2f} m/s")
     for turn in document["turn"]:
         print(f"  {turn['bank_deg']:4.0f} deg bank: {turn['speed_mps']:.2f} m/s, sink {turn['sink_mps']:.3f} m/s, "
               f"radius {turn['radius_m']:.1f} m")
-    print(f"wrote {out}")
+    print(f"wrote {out.resolve()}" + ("" if args.output else f" (the planner reads {polar_file(args.aircraft)})"))
     if args.png:
         print(f"wrote {draw_polar(document, args.png)}")
     return 0
@@ -222,6 +353,12 @@ def _export_mission(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     plan = read_plan(args.plan, scenario)
+    if plan.routes is None:
+        raise ScenarioError(args.plan, "epp", None, "missing: the plan has no routes to export (planned with "
+                            "--vsp-only?)")
+    problems = route_problems(plan) + below_ground(plan)
+    if problems:
+        raise InfeasibleScenario(f"{args.plan}: not exported, the plan is infeasible: " + "; ".join(problems))
     frame = LocalFrame(*(scenario.origin or DEFAULT_ORIGIN))
     for glider, points, qgc, wpl in export_missions(plan_to_dict(plan), scenario, Path(args.output),
                                                     frame.to_geodetic, args.tolerance):
@@ -229,8 +366,97 @@ def _export_mission(args: argparse.Namespace) -> int:
     return 0
 
 
+def below_ground(plan) -> list[str]:
+    """A line per route whose predicted height goes below the ground (an autopilot would be sent there)."""
+    return [f"glider {route.id}: predicted height down to {route.prediction.lowest_height_m:.1f} m, below the ground"
+            for route in plan.routes.gliders
+            if route.prediction is not None and route.prediction.lowest_height_m < 0.0]
+
+
+def mission_tolerance(text: str) -> float:
+    from soar.formats.mission import WPL_QUANTUM_M
+
+    return _number(text, low=2 * WPL_QUANTUM_M, low_included=True)     # what the WPL file's rounding leaves
+
+
+#: The scenarios and sweeps shipped with the package: runs/ of the checkout (soar/examples links to it).
+EXAMPLES = Path(__file__).resolve().parent / "examples"
+
+
+def example_names() -> dict[str, Path]:
+    """Each shipped example's name (its file's stem) and file, relative to EXAMPLES."""
+    return {path.stem: path.relative_to(EXAMPLES) for path in sorted(EXAMPLES.rglob("*.toml"))}
+
+
+def example_files(name: str) -> list[Path]:
+    """The files of example ``name``, relative to EXAMPLES: the scenario, or a sweep and the scenarios it names."""
+    import tomllib
+
+    path = example_names()[name]
+    files = [path]
+    if path.parts[0] == "sweeps":
+        sweep = tomllib.loads((EXAMPLES / path).read_text(encoding="utf-8"))["sweep"]
+        for ref in [sweep["base"]] if "base" in sweep else sweep["scenarios"]:
+            files.append(Path(os.path.normpath(path.parent / ref)))
+    return files
+
+
+def _example(args: argparse.Namespace) -> int:
+    names = example_names()
+    if args.name is None:
+        print("examples: " + ", ".join(names) + " (soar example NAME [-o DIR] writes one)")
+        return 0
+    if args.name not in names:
+        import difflib
+
+        close = difflib.get_close_matches(args.name, names, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else f" (one of: {', '.join(names)})"
+        print(f"error: example {args.name!r}: no such example{hint}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = Path(args.output)
+    files = example_files(args.name)
+    for rel in files:                              # nothing written when any would replace a different file
+        target = out / rel
+        if target.exists() and target.read_bytes() != (EXAMPLES / rel).read_bytes():
+            print(f"error: {target}: exists and differs from the example (move it, or give another -o)",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+    for rel in files:
+        (out / rel).parent.mkdir(parents=True, exist_ok=True)
+        (out / rel).write_bytes((EXAMPLES / rel).read_bytes())
+        print(f"wrote {out / rel}")
+    first = out / files[0]
+    print(f"next: soar {'batch' if files[0].parts[0] == 'sweeps' else 'fly'} {first}")
+    return 0
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with its errors in one line (usage left to -h), exit 2 as ever."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} ({self.prog} -h lists the options)\n")
+
+    def parse_known_args(self, args=None, namespace=None):
+        for arg in args or ():                     # argparse drops a value of "--" unconverted (--seed=-- is [])
+            option, equals, value = str(arg).partition("=")
+            if option.startswith("--") and equals and value == "--":
+                self.error(f"argument {option}: {value!r} is not a value")
+        return super().parse_known_args(args, namespace)
+
+
+def version() -> str:
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("coopsoar")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="soar", description="Plan and fly cooperative soaring missions.")
+    parser = Parser(prog="soar", description="Plan and fly cooperative soaring missions.")
+    parser.add_argument("--version", action="version", version=f"coopsoar {version()}")
     commands = parser.add_subparsers(dest="command", required=True)
     plan = commands.add_parser("plan", help="plan which glider visits which waypoints, and the routes")
     plan.add_argument("scenario", help="scenario TOML file")
@@ -246,25 +472,32 @@ def build_parser() -> argparse.ArgumentParser:
     fly = commands.add_parser("fly", help="plan (or take --plan) and fly every glider in JSBSim")
     fly.add_argument("scenario")
     fly.add_argument("-o", "--output", help="output folder (default out/<scenario>)")
-    fly.add_argument("--seed", type=int, default=0, help="seeds the sensors' noise (the same seed gives the same flight)")
-    fly.add_argument("--plan", help="fly this plan.json instead of planning")
+    fly.add_argument("--seed", type=seed_number, default=0,
+                     help="seeds the sensors' noise (the same seed gives the same flight)")
+    fly.add_argument("--plan", help="fly this plan.json instead of planning (default: the folder's plan.json when "
+                                    "soar plan wrote it for this very scenario, else a new plan)")
     fly.add_argument("--replan", choices=["on", "off"], default="on",
                      help="replan in flight on what the team learns (default on)")
     fly.add_argument("--share-thermals", choices=["on", "off"], default="on",
                      help="one thermal map for the team (default on); off: each glider replans on its own")
     fly.add_argument("--overwrite", action="store_true",
                      help="replace an earlier run in the output folder (without it, such a folder is refused)")
-    fly.add_argument("--rerun", nargs="+", default=["save"], metavar="MODE",
-                     help="save (default: flight.rrd only), spawn (also a live viewer), connect ADDR, or off")
+    fly.add_argument("--rerun", type=rerun_mode, default=("save", ()), metavar="MODE",
+                     help="save (default: flight.rrd only), spawn (also a live viewer), connect ADDR (also stream "
+                          "to the viewer at HOST:PORT), or off (no .rrd; flight.mcap is always written)")
     fly.set_defaults(run=_fly)
     batch = commands.add_parser("batch", help="plan and fly every run of a sweep, locally or on Dask")
     batch.add_argument("sweep", help="sweep TOML (runs/sweeps/)")
     batch.add_argument("-o", "--output", help="output folder (default out/<sweep>)")
-    batch.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local process pool size")
+    batch.add_argument("--workers", type=positive_integer, default=os.cpu_count() or 1, help="local process pool size")
     where = batch.add_mutually_exclusive_group()
     where.add_argument("--scheduler", help="address of a running Dask scheduler")
-    where.add_argument("--dask-local", type=int, metavar="N", help="start a Dask LocalCluster of N workers")
-    batch.add_argument("--record", choices=("none", "mcap", "all"), default="mcap")
+    where.add_argument("--dask-local", type=positive_integer, metavar="N",
+                       help="start a Dask LocalCluster of N workers")
+    batch.add_argument("--record", choices=("none", "mcap", "all"), default="mcap",
+                       help="what each run records: none (summary.json and tracks.npz only; the fastest), mcap "
+                            "(also flight.mcap, which soar report reads; the default) or all (also flight.rrd for "
+                            "the Rerun viewer)")
     batch.set_defaults(run=_batch)
     report = commands.add_parser("report", help="planner-versus-physics energy report of a run folder")
     report.add_argument("folder")
@@ -275,13 +508,14 @@ def build_parser() -> argparse.ArgumentParser:
     check.set_defaults(run=_check)
     polar = commands.add_parser("polar", help="measure an aircraft's glide polar by flying it in JSBSim")
     polar.add_argument("aircraft", help="one of our models (aircraft/NAME), e.g. coopsoar-uav or sgs126")
-    polar.add_argument("-o", "--output", help="polar TOML (default aircraft/NAME/polar.toml)")
+    polar.add_argument("-o", "--output", help="polar TOML to write (default polar-NAME.toml in the current folder; "
+                                              "the planner reads aircraft/NAME/polar.toml)")
     polar.add_argument("--png", help="plot the polar to this PNG file")
-    polar.add_argument("--bank-limit", type=float, default=30.0, help="bank limit for planning, degrees")
+    polar.add_argument("--bank-limit", type=bank_angle, default=30.0, help="bank limit for planning, degrees")
     polar.set_defaults(run=_polar)
     field = commands.add_parser("field", help="draw a scenario's thermal updraft field at a height")
     field.add_argument("scenario")
-    field.add_argument("--alt", type=float, required=True, help="height above ground, m")
+    field.add_argument("--alt", type=height_number, required=True, help="height above ground, m")
     field.add_argument("--png", required=True, help="PNG file to write")
     field.set_defaults(run=_field)
     waypoints = commands.add_parser("export-waypoints", help="write a scenario's points as a SeeYou .cup file")
@@ -292,8 +526,13 @@ def build_parser() -> argparse.ArgumentParser:
     mission.add_argument("plan", help="plan.json (of a run folder, or from soar plan)")
     mission.add_argument("--scenario", required=True, help="the scenario the plan was made for")
     mission.add_argument("-o", "--output", required=True, help="folder for <glider>.plan and <glider>.waypoints")
-    mission.add_argument("--tolerance", type=float, default=2.0, help="cross-track tolerance of the sampling, m")
+    mission.add_argument("--tolerance", type=mission_tolerance, default=2.0,
+                         help="cross-track tolerance of the sampling, m (at least 0.2)")
     mission.set_defaults(run=_export_mission)
+    example = commands.add_parser("example", help="write a shipped scenario or sweep (with its scenarios) to a folder")
+    example.add_argument("name", nargs="?", help="e.g. demo, s1, one_thermal, ci-smoke (without it: list them)")
+    example.add_argument("-o", "--output", default=".", help="folder to write into (default: the current one)")
+    example.set_defaults(run=_example)
     return parser
 
 
@@ -338,7 +577,7 @@ def _os_error(exc: OSError) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(joined_rerun(sys.argv[1:] if argv is None else argv))   # SystemExit 2 if bad
     os.environ.setdefault("RUST_LOG", "off")      # Rerun's own log lines: our errors are one line, said below
     _install_signals()
     try:

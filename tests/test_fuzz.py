@@ -9,6 +9,7 @@ import math
 import tomllib
 from pathlib import Path
 
+import pytest
 import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -151,3 +152,123 @@ def test_mutated_sweeps_read_or_fail_cleanly(tmp_path, doc):
         assert len(str(exc).splitlines()) == 1
         return
     assert 1 <= result["samples"] and all(math.isfinite(v) for spec in result["vary"].values() for v in spec[1:])
+
+
+# --- command-line arguments: each option's bad values are exit 2 in one line, and nothing bad succeeds ---------
+ONE_THERMAL = ROOT / "runs" / "checks" / "one_thermal.toml"
+DEMO = ROOT / "runs" / "demo.toml"
+odd_arguments = st.one_of(
+    st.sampled_from(["nan", "-nan", "NaN", "inf", "-inf", "1e400", "-1e400", "-1", "0", "-0", "0.0", "0.1", "0.2",
+                     "0.19999", "abc", "", " ", "1_0", "0x10", "1e-300", "2", "5", "-5", "4294967295", "4294967296",
+                     "bogus:::", "127.0.0.1:1", "host:0", "host:99999", "rerun+http://h:1/proxy", "ftp://h:1",
+                     ":1", "h:", "--", "-1e-9"]),
+    st.floats().map(repr), st.integers(-2 ** 40, 2 ** 40).map(str), st.text(max_size=8))
+
+
+def _number(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def _whole(text: str) -> int | None:
+    try:
+        return int(text)
+    except ValueError:
+        return None
+
+
+def _address(text: str) -> bool:
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(text if "://" in text else f"rerun+http://{text}/proxy")
+        return parts.scheme in ("rerun", "rerun+http", "rerun+https") and bool(parts.hostname) and parts.port is not None
+    except ValueError:
+        return False
+
+
+#: (arguments before the value, the option, whether a value is good: the oracle, written from the --help text).
+OPTIONS = {
+    "plan --time-limit": (["plan", ONE_THERMAL], "--time-limit",
+                          lambda v: (x := _number(v)) is not None and math.isfinite(x) and x > 0),
+    "plan --seed": (["plan", ONE_THERMAL], "--seed", lambda v: (n := _whole(v)) is not None and 0 <= n < 2 ** 32),
+    "plan --iterations": (["plan", ONE_THERMAL], "--iterations", lambda v: (n := _whole(v)) is not None and n >= 1),
+    "export-mission --tolerance": (["export-mission", "{plan}", "--scenario", DEMO, "-o", "{out}"], "--tolerance",
+                                   lambda v: (x := _number(v)) is not None and math.isfinite(x) and x >= 0.2),
+    "fly --seed": (["fly", ONE_THERMAL], "--seed", lambda v: (n := _whole(v)) is not None and 0 <= n < 2 ** 32),
+    "fly --rerun connect": (["fly", ONE_THERMAL], "--rerun connect", _address),
+}
+
+
+class Hang(BaseException):
+    """A command that outlived its deadline."""
+
+
+@contextlib.contextmanager
+def deadline(seconds: float):
+    import signal
+
+    def expired(signum, frame):
+        raise Hang(f"no answer within {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, expired)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.fixture(scope="module")
+def demo_plan_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("fuzz-plan") / "plan.json"
+    assert main(["plan", str(DEMO), "-o", str(path)]) == 0
+    return path
+
+
+def run_option(tmp: Path, plan: Path, case: str, value: str) -> tuple[int, str]:
+    """The command with the option's value; a flight is only parsed (a good value would fly for seconds)."""
+    from soar.cli import build_parser, joined_rerun
+
+    before, option, _ = OPTIONS[case]
+    argv = [str(a).format(plan=plan, out=tmp / "m") for a in before]
+    argv += ["--rerun", "connect", value] if option == "--rerun connect" else [f"{option}={value}"]
+    if argv[0] == "plan":
+        argv += ["-o", str(tmp / "p.json")]
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()), deadline(60):
+        try:
+            if argv[0] == "fly":
+                build_parser().parse_args(joined_rerun(argv))
+                code = 0
+            else:
+                code = main(argv)
+        except SystemExit as exc:
+            code = exc.code
+    return code, err.getvalue()
+
+
+@settings(FUZZ, max_examples=120)
+@given(case=st.sampled_from(sorted(OPTIONS)), value=odd_arguments)
+def test_odd_option_values_are_refused_in_one_line_or_taken_rightly(tmp_path, demo_plan_file, case, value):
+    code, err = run_option(tmp_path, demo_plan_file, case, value)
+    check_answer(code, err)
+    good = OPTIONS[case][2](value)
+    assert (code == 2) == (not good) or (code == 3 and good), (case, value, code, err)
+
+
+@settings(FUZZ, max_examples=60)
+@given(value=odd_arguments)
+def test_odd_numbers_in_the_environment_are_named_before_a_flight(value):
+    from soar.cli import environment_problem
+
+    if "\x00" in value:                              # the environment cannot hold it
+        return
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("COOPSOAR_RRD_FLUSH_S", value)
+        problem = environment_problem()
+    good = (x := _number(value)) is not None and math.isfinite(x) and x > 0
+    assert (problem is None) == good, (value, problem)

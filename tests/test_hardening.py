@@ -392,14 +392,18 @@ def test_a_signal_during_the_recorders_set_up_still_closes_the_mcap(tmp_path, mo
 
 @pytest.mark.flight
 def test_a_finished_folder_is_refused_without_overwrite(flown, tmp_path, capsys):
+    from soar.mission import LOCK, MANIFEST, RunFolder
+
     run = copy_run(flown, tmp_path / "done")
     assert main(["fly", str(RUNS / "checks" / "one_thermal.toml"), "-o", str(run)]) == 2
+    assert "no manifest lists it" in one_line_error(capsys)          # not recorded as a run's: never written over
+    (run / MANIFEST).write_bytes((flown / MANIFEST).read_bytes())
+    assert main(["fly", str(RUNS / "checks" / "one_thermal.toml"), "-o", str(run)]) == 2
     assert "--overwrite" in one_line_error(capsys)
-    from soar.mission import prepare_folder
-
     (run / "notes.txt").write_text("mine")
-    prepare_folder(run, overwrite=True)
-    assert sorted(p.name for p in run.iterdir()) == ["notes.txt"]     # the old run gone, other files kept
+    with RunFolder(run, True, "digest", RUNS / "checks" / "one_thermal.toml"):
+        pass                                                          # a run that writes nothing replaces it
+    assert sorted(p.name for p in run.iterdir()) == sorted([LOCK, MANIFEST, "notes.txt"])   # the old run gone
 
 
 RRD_KILL = textwrap.dedent("""
