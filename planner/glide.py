@@ -70,20 +70,30 @@ class GlidePolar:
         return float(self._speeds[int(np.argmax(ratio))])
 
 
-    def final_glide(self, track: complex, wind: complex) -> tuple[float, float]:
-        """(height m, airspeed m/s) of a straight final glide along ``track`` (from here to there, m) in ``wind``
-        (m/s, the air's motion): at the speed to fly for the wind's components along and across the track, the
-        height is the distance times sink over ground speed; infinite when the wind beats every speed."""
+    def glide_height(self, track: complex, wind: complex, airspeed: float) -> float:
+        """Height a straight glide along ``track`` (from here to there, m) needs at this airspeed in ``wind``
+        (m/s, the air's motion), counting no lift: the glider crabs into the crosswind, its ground speed along the
+        track is the tailwind plus sqrt(V^2 - crosswind^2), and it sinks at the straight sink at V. Infinite when
+        the wind beats the glider (a crosswind at or above the airspeed, or no ground speed left along the track)."""
         distance = abs(track)
         if distance == 0.0:
-            return 0.0, self.best_glide_speed_mps
-        along = track / distance
-        tailwind, crosswind = (wind * along.conjugate()).real, (wind * along.conjugate()).imag
-        airspeed = self.speed_to_fly(tailwind, crosswind)
-        ground = tailwind + math.sqrt(max(airspeed ** 2 - crosswind ** 2, 0.0))
+            return 0.0
+        relative = wind * (track / distance).conjugate()
+        if abs(relative.imag) >= airspeed:
+            return math.inf
+        ground = relative.real + math.sqrt(airspeed ** 2 - relative.imag ** 2)
         if ground <= 0.0:
-            return math.inf, airspeed
-        return distance * float(self.sink(airspeed, 0.0)) / ground, airspeed
+            return math.inf
+        return distance * float(self.sink(float(airspeed), 0.0)) / ground
+
+    def final_glide(self, track: complex, wind: complex) -> tuple[float, float]:
+        """(height m, airspeed m/s) of a final glide along ``track`` in ``wind`` at the speed to fly for the wind's
+        components along and across the track (``glide_height`` at ``speed_to_fly``)."""
+        if track == 0:
+            return 0.0, self.best_glide_speed_mps
+        relative = wind * (track / abs(track)).conjugate()
+        airspeed = self.speed_to_fly(relative.real, relative.imag)
+        return self.glide_height(track, wind, airspeed), airspeed
 
 
 def interp_float(x: float, xs: list[float], ys: list[float]) -> float:

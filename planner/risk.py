@@ -31,20 +31,9 @@ if TYPE_CHECKING:
 
 # --- final glide ---------------------------------------------------------------------------------------
 def final_glide_height(polar: GlidePolar, here: complex, target: complex, wind: complex, airspeed: float) -> float:
-    """Height a straight glide from ``here`` to ``target`` needs at this airspeed in this wind (m/s, the air's
-    motion), counting no lift: the glider crabs into the crosswind, its ground speed along the track is the
-    tailwind plus sqrt(V^2 - crosswind^2), and it sinks at the polar's straight sink at V. Infinite when the wind
-    beats the glider (a crosswind at or above the airspeed, or no ground speed left along the track)."""
-    distance = abs(target - here)
-    if distance == 0.0:
-        return 0.0
-    relative = wind * ((target - here) / distance).conjugate()
-    if abs(relative.imag) >= airspeed:
-        return math.inf
-    ground = relative.real + math.sqrt(airspeed ** 2 - relative.imag ** 2)
-    if ground <= 0.0:
-        return math.inf
-    return distance * float(polar.sink(float(airspeed), 0.0)) / ground
+    """Height a straight glide from ``here`` to ``target`` needs at this airspeed in this wind, counting no lift
+    (``GlidePolar.glide_height``)."""
+    return polar.glide_height(target - here, wind, airspeed)
 
 
 class FinalGlide:
