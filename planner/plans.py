@@ -16,7 +16,6 @@ import numpy as np
 
 from planner.ph.quintic import PHQuintic
 from planner.prediction import LegPrediction, RoutePrediction, ThermalPrediction
-from planner.risk import Fallback, GliderRisk, PlanRisk
 from planner.routes import GliderRoute, Leg, RoutePlan, Violation
 from planner.scenario import Scenario, ScenarioError
 
@@ -57,6 +56,44 @@ class Visits:
     unvisited_score: float = 0.0
 
     def glider(self, glider_id: str) -> GliderVisits:
+        return next(g for g in self.gliders if g.id == glider_id)
+
+
+@dataclass(frozen=True)
+class Fallback:
+    """The best safe landing from one waypoint: ``id`` is "goal" or a landing field's, ``margin_m`` the height
+    above the reserve a final glide arrives there with (negative: no safe landing in reach with the reserve)."""
+
+    id: str
+    margin_m: float
+
+    @property
+    def in_reach(self) -> bool:
+        return self.margin_m >= 0.0
+
+
+@dataclass(frozen=True)
+class GliderRisk:
+    """One glider's risk: its goal probability, and its fallback at the start and on arriving at each leg's end
+    (None where no landing can be reached at any height: the wind beats the glider towards every one)."""
+
+    id: str
+    goal_probability: float
+    fallbacks: tuple[Fallback | None, ...]
+
+
+@dataclass(frozen=True)
+class PlanRisk:
+    """The plan's risk: how it was planned (``mode``, ``min_goal_probability``), each glider's assessment, and
+    the gliders for which no plan reached ``min_goal_probability`` (their plan is the one of highest goal
+    probability found)."""
+
+    mode: str
+    min_goal_probability: float | None
+    gliders: tuple[GliderRisk, ...]
+    unmet: tuple[str, ...] = ()
+
+    def glider(self, glider_id: str) -> GliderRisk:
         return next(g for g in self.gliders if g.id == glider_id)
 
 

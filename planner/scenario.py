@@ -38,14 +38,19 @@ FIELD_MARGIN_M = 1000.0    # Allen's mass balance is kept over the scenario's bo
 
 #: Allowed keys of each table. Sections of later stages are added here, in one place.
 SCHEMA: dict[str, set[str]] = {
-    "root": {"scenario", "planner", "glider", "interest_point", "thermal", "environment", "actual_thermal"},
+    "root": {"scenario", "planner", "glider", "interest_point", "thermal", "environment", "actual_thermal",
+             "landing_field", "forecast"},
     "scenario": {"name", "aircraft", "origin"},
     "origin": {"lat", "lon"},
     "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps", "energy_model", "ceiling_m",
                 "min_climb_mps", "memory_limit_gb"},
     "glider": {"id", "start", "heading_deg", "goal", "goal_heading_deg", "altitude_m", "energy_m"},
     "interest_point": {"id", "at", "score"},
-    "thermal": {"id", "at", "gain_m", "energy_m", "model", "w_star_mps", "peak_mps", "zi_m", "radius_m", "actual"},
+    "thermal": {"id", "at", "gain_m", "energy_m", "model", "w_star_mps", "peak_mps", "zi_m", "radius_m", "actual",
+                "exists_probability", "position_sigma_m", "strength_sigma"},
+    # how far the forecast may be trusted: defaults of every thermal's own keys of the same names
+    "forecast": {"exists_probability", "position_sigma_m", "strength_sigma"},
+    "landing_field": {"id", "at", "radius_m"},
     "environment": {"wind", "sink_mps", "area_m2", "actual"},
     # the air the flight meets where it differs from the forecast (the planner never reads these)
     "actual": {"at", "offset_m", "w_star_mps", "peak_mps", "zi_m", "radius_m", "exists"},
@@ -129,6 +134,11 @@ LIMITS: dict[str, Limit] = {
     "environment.wind.from_deg": Limit(-360.0, 360.0, "deg", "a compass direction", low_open=False),
     "coordinate": Limit(-COORDINATE_RANGE_M, COORDINATE_RANGE_M, "m", "the local frame's validated range",
                         low_open=False),
+    "landing_field.radius_m": Limit(20.0, 1000.0, "m", "a field is a few hundred metres long; an arrival circle "
+                                    "under 20 m is finer than the flight's navigation", low_open=False),
+    "forecast.exists_probability": Limit(0.0, 1.0, "", "a probability", low_open=False),
+    "forecast.position_sigma_m": Limit(0.0, 2 * COORDINATE_RANGE_M, "m", "within the local frame", low_open=False),
+    "forecast.strength_sigma": Limit(0.0, 10.0, "", "a fraction of the forecast strength", low_open=False),
     "scenario.origin.lat": Limit(-ORIGIN_LAT_LIMIT_DEG, ORIGIN_LAT_LIMIT_DEG, "deg", "the local frame holds there",
                                  low_open=False),
 }
@@ -189,11 +199,31 @@ class Thermal:
     strength_mps: float = THERMAL_DEFAULTS["allen"][1]
     size_m: float = THERMAL_DEFAULTS["allen"][3]
     top_m: float = THERMAL_DEFAULTS["allen"][3]
+    #: the forecast's uncertainty: the chance the thermal is there at all, the root-mean-square distance of its
+    #: actual centre from ``at``, and the standard deviation of its actual strength as a fraction of the forecast
+    exists_probability: float = 1.0
+    position_sigma_m: float = 0.0
+    strength_sigma: float = 0.0
 
     @property
     def rise_rate_mps(self) -> float:
         """Speed at which the thermal's air rises: its centre leans downwind by wind * z / rise rate (drift)."""
         return self.strength_mps
+
+
+#: the forecast's uncertainty keys of a thermal (and of ``[forecast]``) with their defaults: a certain forecast
+FORECAST_DEFAULTS = {"exists_probability": 1.0, "position_sigma_m": 0.0, "strength_sigma": 0.0}
+DEFAULT_FIELD_RADIUS_M = 100.0
+
+
+@dataclass(frozen=True)
+class LandingField:
+    """A place where a glider may land safely: arriving over it within ``radius_m`` of ``at`` is a landing
+    there rather than a landout."""
+
+    id: str
+    at: Point
+    radius_m: float = DEFAULT_FIELD_RADIUS_M
 
 
 @dataclass(frozen=True)
@@ -252,6 +282,7 @@ class Scenario:
     origin: tuple[float, float] | None = None      # (lat, lon) of the local frame's origin, for the harness
     environment: Environment = field(default_factory=Environment)
     actual: ActualAir | None = None                 # None: the air is as forecast
+    landing_fields: tuple[LandingField, ...] = ()
 
     @property
     def actual_air(self) -> ActualAir:
@@ -418,7 +449,7 @@ def _glider(path: Path, t: Table, ident: str, settings: PlannerSettings) -> Glid
                   goal_heading)
 
 
-def _thermal(t: Table, ident: str, settings: PlannerSettings) -> Thermal:
+def _thermal(t: Table, ident: str, settings: PlannerSettings, forecast: dict[str, float]) -> Thermal:
     gain = None
     if _exactly_one(t, "gain_m", "energy_m") == "gain_m":
         gain = t.number("gain_m", minimum=0.0)
@@ -428,7 +459,20 @@ def _thermal(t: Table, ident: str, settings: PlannerSettings) -> Thermal:
     model, strength, size, top = _thermal_physics(t)
     if gain is not None and gain >= top:
         t.fail("gain_m", f"must be below the thermal's top zi_m = {top:g} m")
-    return Thermal(ident, t.point("at"), energy, gain, model, strength, size, top)
+    uncertainty = {key: t.number(key, default) for key, default in forecast.items()}
+    return Thermal(ident, t.point("at"), energy, gain, model, strength, size, top, **uncertainty)
+
+
+def _forecast(path: Path, doc: dict) -> dict[str, float]:
+    """[forecast]: the uncertainty every thermal has unless it gives its own (default: a certain forecast)."""
+    t = Table(path, "forecast", doc.get("forecast", {}), "forecast")
+    return {key: t.number(key, default) for key, default in FORECAST_DEFAULTS.items()}
+
+
+def _landing_field(t: Table, ident: str) -> LandingField:
+    if not t.has("at"):
+        t.fail("at", 'missing: give at = [x, y] or waypoint = "NAME" (of the [scenario] waypoints file)')
+    return LandingField(ident, t.point("at"), t.number("radius_m", DEFAULT_FIELD_RADIUS_M))
 
 
 def _thermal_physics(t: Table) -> tuple[str, float, float, float]:
@@ -558,7 +602,8 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
     settings = _memory_limit(Table(path, "planner", doc.get("planner", {}), "planner"), settings)
     settings = _risk(Table(path, "planner", doc.get("planner", {}), "planner"), settings)
     seen: dict[str, str] = {}
-    gliders, ips, thermals = [], [], []
+    gliders, ips, thermals, fields = [], [], [], []
+    forecast = _forecast(path, doc)
     for i, raw in enumerate(_tables(path, doc, "glider")):
         t = Table(path, f"glider[{i}]", raw, "glider")
         gliders.append(_glider(path, t, _unique_id(path, t, seen), settings))
@@ -569,12 +614,15 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
         ips.append(InterestPoint(_unique_id(path, t, seen), t.point("at"), t.number("score", 1.0, positive=True)))
     for i, raw in enumerate(_tables(path, doc, "thermal")):
         t = Table(path, f"thermal[{i}]", raw, "thermal")
-        thermals.append(_thermal(t, _unique_id(path, t, seen), settings))
+        thermals.append(_thermal(t, _unique_id(path, t, seen), settings, forecast))
+    for i, raw in enumerate(_tables(path, doc, "landing_field")):
+        t = Table(path, f"landing_field[{i}]", raw, "landing_field")
+        fields.append(_landing_field(t, _unique_id(path, t, seen)))
     points = [t.at for t in thermals] + [g.start for g in gliders] + [g.goal for g in gliders]
     environment = _environment(path, doc, points)
     scenario = Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings, aircraft,
                         str(path), _origin(path, head), environment,
-                        _actual_air(path, doc, thermals, environment, seen))
+                        _actual_air(path, doc, thermals, environment, seen), tuple(fields))
     check_limits(path, doc, scenario)
     return scenario
 
@@ -656,6 +704,10 @@ def check_limits(path: Path, doc: dict, scenario: Scenario) -> None:
         _within(h, size, thermal.size_m, LIMITS[f"thermal.{size}"])
         if thermal.model == "gaussian" and math.isfinite(thermal.top_m):
             _within(h, "zi_m", thermal.top_m, LIMITS["thermal.zi_m"])
+        for key in FORECAST_DEFAULTS:
+            if h.has(key):
+                _within(h, key, getattr(thermal, key), LIMITS[f"forecast.{key}"])
+    _landing_field_limits(path, doc, scenario)
     env = Table(path, "environment", doc.get("environment", {}), "environment")
     _within(env, "sink_mps", scenario.environment.sink_mps, LIMITS["environment.sink_mps"])
     _within(env, "area_m2", scenario.environment.area_m2, LIMITS["environment.area_m2"])
@@ -666,6 +718,19 @@ def check_limits(path: Path, doc: dict, scenario: Scenario) -> None:
             _within(w, key, w.data[key], LIMITS[f"environment.wind.{key}"])
     _actual_limits(path, doc)
     _separations(path, doc, scenario)
+
+
+def _landing_field_limits(path: Path, doc: dict, scenario: Scenario) -> None:
+    """[forecast]'s values and every landing field's name, place and radius within their ranges."""
+    forecast = Table(path, "forecast", doc.get("forecast", {}), "forecast")
+    for key in FORECAST_DEFAULTS:
+        if forecast.has(key):
+            _within(forecast, key, forecast.data[key], LIMITS[f"forecast.{key}"])
+    for i, (raw, landing) in enumerate(zip(doc.get("landing_field", []), scenario.landing_fields)):
+        f = Table(path, f"landing_field[{i}]", raw, "landing_field")
+        _name(f, "id", landing.id)
+        _coordinates(f, "at")
+        _within(f, "radius_m", landing.radius_m, LIMITS["landing_field.radius_m"])
 
 
 def _ceiling_above_the_starts(t: Table, scenario: Scenario) -> None:
