@@ -3,28 +3,11 @@ simulator's ``sim.flight.Recorder`` protocol — ``record(glider, FlightRecord)`
 ``event(glider, event)`` and ``close()`` — and ``sim.flight.fly_plan`` closes them on every path out."""
 from __future__ import annotations
 
-import signal
-import sys
-import threading
-from contextlib import contextmanager
 from pathlib import Path
 
+from soar.record.guard import signals_deferred
+
 RECORD_LEVELS = ("none", "mcap", "all")
-DEFERRED_SIGNALS = {signal.SIGINT, signal.SIGTERM}
-
-
-@contextmanager
-def signals_deferred():
-    """Hold Ctrl-C and SIGTERM back while a file is being finished (its footer written): they are delivered,
-    and acted on, right after. Nests; a no-op off the main thread."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED_SIGNALS)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def close_all(recorders) -> None:
@@ -38,11 +21,6 @@ def close_all(recorders) -> None:
                 errors.append(exc)
         if errors:
             raise errors[0]
-
-
-def warn(text: str) -> None:
-    """A recorder's one-line warning on stderr: the run goes on."""
-    print(f"warning: {text}", file=sys.stderr, flush=True)
 
 
 def describe(exc: Exception) -> str:

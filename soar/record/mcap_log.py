@@ -4,7 +4,7 @@ Topics per glider ``/glider/<id>/``: ``state`` (coopsoar.GliderState), ``energy`
 arc length s at the progress point, the plan's predicted height loss there, the flown loss and their
 difference), ``pose`` (foxglove.PoseInFrame), ``tf`` (foxglove.FrameTransform world -> <id>), ``fix``
 (foxglove.LocationFix) and ``events`` (foxglove.Log); ``/plan`` (foxglove.SceneUpdate: routes, thermals,
-interest points). Metadata: scenario, seed, versions, aircraft; attachments: the scenario file and plan.json.
+interest points, landing fields). Metadata: scenario, seed, versions, aircraft; attachments: the scenario file and plan.json.
 Chunks are small (CHUNK_BYTES) so that a run killed mid-write loses little: see ``soar.record.check``.
 
 Clock: log and publish times and the messages' time stamps are ns since the Unix epoch, the flight's t = 0 being
@@ -31,8 +31,15 @@ from planner import Plan, plan_json
 from sim.modes import Mode
 from sim.records import FlightRecord
 from soar.formats.igc import DEFAULT_DATE, DEFAULT_START_TIME_S
-from soar.record import signals_deferred
-from soar.record.common import PlannedHeight, event_text, planned_route_3d, route_samples, thermal_cylinder
+from soar.record.common import (
+    PlannedHeight,
+    event_text,
+    field_circle,
+    planned_route_3d,
+    route_samples,
+    thermal_cylinder,
+)
+from soar.record.guard import signals_deferred
 from soar.record.schemas import SCHEMAS, schema_bytes
 
 CHUNK_BYTES = 256 * 1024
@@ -181,7 +188,8 @@ class McapRecorder:
             self.writer.add_attachment(create_time=ns(0.0), log_time=ns(0.0), name=name, media_type=media, data=data)
 
     def _scene(self, scenario, plan: Plan, air) -> None:
-        """Routes (line strips at the planned heights), thermal cylinders and interest-point cubes."""
+        """Routes (line strips at the planned heights), thermal cylinders, interest-point cubes and landing fields
+        (a cone in the circle of the field's radius, labelled with its id)."""
         entities = []
         for g in plan.routes.gliders:
             points = _route_points(g, self.planned)
@@ -205,6 +213,7 @@ class McapRecorder:
                                                  "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}},
                                         "size": {"x": 10.0, "y": 10.0, "z": 10.0},
                                         "color": {"r": 0.2, "g": 0.8, "b": 0.2, "a": 0.9}}]})
+        entities += [_field_entity(f) for f in scenario.landing_fields]
         self._write("/plan", "foxglove.SceneUpdate", 0.0, {"deletions": [], "entities": entities})
 
     # --- per step ------------------------------------------------------------------------------------
@@ -281,6 +290,25 @@ class McapRecorder:
 def _route_points(route, planned: PlannedHeight) -> list[dict]:
     points = planned_route_3d(route, planned.models[route.id], planned.start[route.id])
     return [{"x": x, "y": y, "z": z} for x, y, z, _ in points.tolist()]
+
+
+FIELD_COLOUR = {"r": 0.1, "g": 0.6, "b": 0.2, "a": 0.9}
+
+
+def _field_entity(field) -> dict:
+    """A landing field in the scene: a cone 20 m tall at its place, its radius circle on the ground, its id."""
+    at = {"x": field.at[0], "y": field.at[1]}
+    return {"timestamp": stamp(0), "frame_id": "world", "id": f"landing_field/{field.id}", "lifetime": FOREVER,
+            "frame_locked": False, "metadata": [{"key": "radius_m", "value": f"{field.radius_m:g}"}],
+            "cylinders": [{"pose": {"position": {**at, "z": 10.0}, "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}},
+                           "size": {"x": 12.0, "y": 12.0, "z": 20.0}, "bottom_scale": 1.0, "top_scale": 0.0,
+                           "color": FIELD_COLOUR}],
+            "lines": [{"type": 0, "pose": _identity(), "thickness": 1.5, "scale_invariant": True,
+                       "points": [{"x": x, "y": y, "z": 0.5} for x, y in field_circle(field).tolist()],
+                       "color": FIELD_COLOUR, "colors": [], "indices": []}],
+            "texts": [{"pose": {"position": {**at, "z": 30.0}, "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}},
+                       "billboard": True, "font_size": 14.0, "scale_invariant": True, "color": FIELD_COLOUR,
+                       "text": field.id}]}
 
 
 def _identity() -> dict:

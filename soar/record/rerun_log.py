@@ -31,8 +31,15 @@ import rerun.blueprint as rrb
 
 from planner import Plan
 from sim.records import RECORD_FIELDS, FlightRecord
-from soar.record import signals_deferred, warn
-from soar.record.common import PlannedHeight, event_text, planned_route_3d, route_samples, thermal_cylinder
+from soar.record.common import (
+    PlannedHeight,
+    event_text,
+    field_circle,
+    planned_route_3d,
+    route_samples,
+    thermal_cylinder,
+)
+from soar.record.guard import signals_deferred, warn
 from soar.record.viewer import no_display, unanswered
 
 LIVE_FLUSH_S = 5.0
@@ -112,7 +119,7 @@ class RerunRecorder:
     def _static(self, scenario, plan: Plan, air) -> None:
         rec = self.rec
         rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        places = np.array([w.at for w in scenario.waypoints] + [g.start for g in scenario.gliders]
+        places = np.array([w.at for w in scenario.waypoints + scenario.landing_fields] + [g.start for g in scenario.gliders]
                           + [g.goal for g in scenario.gliders]).reshape(-1, 2)
         centre, half = places.mean(axis=0), (np.ptp(places, axis=0) + 1000.0) / 2
         rec.log("/world/terrain", rr.Boxes3D(centers=[[centre[0], centre[1], -0.5]], half_sizes=[[*half, 0.5]],
@@ -125,11 +132,23 @@ class RerunRecorder:
         rec.log("/world/interest_points", rr.Points3D([[p.at[0], p.at[1], 5.0] for p in scenario.interest_points],
                                                       radii=8.0, colors=[[40, 200, 40]],
                                                       labels=[p.id for p in scenario.interest_points]), static=True)
+        self._landing_fields(scenario.landing_fields)
         for g in plan.routes.gliders:
             route = planned_route_3d(g, self.planned.models[g.id], self.planned.start[g.id])
             rec.log(f"/world/routes/{g.id}", rr.LineStrips3D([route[:, :3]], colors=[[30, 100, 230]]), static=True)
             rec.log(f"/height_vs_arc/planned/{g.id}", rr.LineStrips2D([route[:, [3, 2]]],
                                                                           colors=[[30, 100, 230]]), static=True)
+
+    def _landing_fields(self, fields) -> None:
+        """Each landing field: a marker labelled with its id, and the circle of its radius on the ground."""
+        if not fields:
+            return
+        ids, circles = [f.id for f in fields], [field_circle(f) for f in fields]
+        self.rec.log("/world/landing_fields", rr.Points3D([[f.at[0], f.at[1], 2.0] for f in fields], radii=10.0,
+                                                          colors=[[30, 150, 50]], labels=ids), static=True)
+        self.rec.log("/world/landing_fields/radius", rr.LineStrips3D(
+            [np.c_[c, np.full(len(c), 0.5)] for c in circles], colors=[[30, 150, 50]],
+            labels=ids), static=True)
 
     def record(self, glider: str, record: FlightRecord) -> None:
         s, predicted = self.planned.at(glider, record.s_m)
