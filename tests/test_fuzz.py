@@ -199,7 +199,14 @@ OPTIONS = {
                                    lambda v: (x := _number(v)) is not None and math.isfinite(x) and x >= 0.2),
     "fly --seed": (["fly", ONE_THERMAL], "--seed", lambda v: (n := _whole(v)) is not None and 0 <= n < 2 ** 32),
     "fly --rerun connect": (["fly", ONE_THERMAL], "--rerun connect", _address),
+    "batch --workers": (["batch", "sweep.toml"], "--workers", lambda v: (n := _whole(v)) is not None and n >= 1),
+    "batch --dask-local": (["batch", "sweep.toml"], "--dask-local", lambda v: (n := _whole(v)) is not None and n >= 1),
+    "polar --bank-limit": (["polar", "coopsoar-uav"], "--bank-limit",
+                           lambda v: (x := _number(v)) is not None and math.isfinite(x) and 0 < x < 90),
+    "field --alt": (["field", DEMO, "--png", "f.png"], "--alt",
+                    lambda v: (x := _number(v)) is not None and math.isfinite(x) and x >= 0),
 }
+PARSED_ONLY = ("fly", "batch", "polar", "field")    # a good value would fly, measure or draw for seconds
 
 
 class Hang(BaseException):
@@ -230,7 +237,7 @@ def demo_plan_file(tmp_path_factory):
 
 
 def run_option(tmp: Path, plan: Path, case: str, value: str) -> tuple[int, str]:
-    """The command with the option's value; a flight is only parsed (a good value would fly for seconds)."""
+    """The command with the option's value; those of ``PARSED_ONLY`` are only parsed."""
     from soar.cli import build_parser, joined_rerun
 
     before, option, _ = OPTIONS[case]
@@ -241,7 +248,7 @@ def run_option(tmp: Path, plan: Path, case: str, value: str) -> tuple[int, str]:
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()), deadline(60):
         try:
-            if argv[0] == "fly":
+            if argv[0] in PARSED_ONLY:
                 build_parser().parse_args(joined_rerun(argv))
                 code = 0
             else:
@@ -251,7 +258,7 @@ def run_option(tmp: Path, plan: Path, case: str, value: str) -> tuple[int, str]:
     return code, err.getvalue()
 
 
-@settings(FUZZ, max_examples=120)
+@settings(FUZZ, max_examples=200)
 @given(case=st.sampled_from(sorted(OPTIONS)), value=odd_arguments)
 def test_odd_option_values_are_refused_in_one_line_or_taken_rightly(tmp_path, demo_plan_file, case, value):
     code, err = run_option(tmp_path, demo_plan_file, case, value)

@@ -17,6 +17,7 @@ import pytest
 
 from soar import mission
 from soar.cli import main
+from soar.record.check import check_run
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = ROOT / "runs"
@@ -146,9 +147,16 @@ def test_a_killed_run_is_replaced_by_overwrite_without_touching_files_from_befor
     process.wait(timeout=30)
     listed = manifest(tmp_path)
     assert not listed["complete"] and listed["kept"] == ["igc/old.igc"]
+    lines, complete = check_run(tmp_path)
+    assert not complete and f"{mission.MANIFEST}: INCOMPLETE (the run was stopped, or failed, before it finished)" in lines
     assert main(["fly", str(ONE_THERMAL), "-o", str(tmp_path), "--rerun", "off", "--overwrite"]) == 0
     assert (tmp_path / "notes.txt").read_text() == "mine" and (tmp_path / "igc" / "old.igc").read_text() == "mine"
     assert manifest(tmp_path)["complete"]
+    lines, complete = check_run(tmp_path)
+    assert complete and lines[0].startswith(f"{mission.MANIFEST}: a finished run")
+    (tmp_path / "igc" / "g1.igc").unlink()
+    lines, complete = check_run(tmp_path)
+    assert not complete and "MISSING (igc/g1.igc, ...)" in lines[0]
 
 
 def test_a_second_run_into_a_folder_being_written_is_refused(tmp_path, capsys):

@@ -151,12 +151,33 @@ def _npz_state(path: Path) -> str | None:
     return None
 
 
+def _manifest_state(folder: Path) -> tuple[list[str], bool]:
+    """What the run's manifest (``soar.mission.RunFolder``) says: a run stopped before it finished, or a file it
+    wrote that is gone, is not complete."""
+    from soar.mission import MANIFEST
+
+    path = folder / MANIFEST
+    if not path.exists():
+        return [], True
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+        complete, files = bool(manifest["complete"]), [str(f) for f in manifest["files"]]
+    except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError) as exc:
+        return [f"{MANIFEST}: DAMAGED (not a run manifest: {' '.join(str(exc).split())[:120]})"], False
+    if not complete:
+        return [f"{MANIFEST}: INCOMPLETE (the run was stopped, or failed, before it finished)"], False
+    missing = [name for name in files if not (folder / name).exists()]
+    if missing:
+        return [f"{MANIFEST}: {len(missing)} of the run's {len(files)} files MISSING ({missing[0]}, ...)"], False
+    return [f"{MANIFEST}: a finished run, its {len(files)} files present"], True
+
+
 def check_run(folder: str | Path) -> tuple[list[str], bool]:
     """Lines describing the folder, and whether everything in it is complete. Never raises on a damaged file."""
     folder = Path(folder)
     if not folder.is_dir():
         return [f"{folder}: not a folder"], False
-    lines, ok = [], True
+    lines, ok = _manifest_state(folder)
     for name, state in (("plan.json", _json_state), ("summary.json", _json_state), ("tracks.npz", _npz_state)):
         path = folder / name
         if not path.exists():
