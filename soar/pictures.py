@@ -1,5 +1,6 @@
 """Pictures of plans, one function per picture, in the thesis's style: starts as circles, goals as crosses,
-thermals as diamonds, interest points as squares, one colour per glider."""
+thermals as diamonds, interest points as squares, one colour per glider; landing fields as triangles in the
+circle of their radius."""
 from __future__ import annotations
 
 import io
@@ -47,6 +48,17 @@ def _draw_markers(ax, scenario: Scenario) -> None:
     ax.scatter(th[:, 0], th[:, 1], marker="D", s=80, facecolors="none", edgecolors="tab:cyan", label="thermal")
     for w in scenario.waypoints:
         ax.annotate(w.id, w.at, textcoords="offset points", xytext=(6, 6), fontsize=8)
+    draw_landing_fields(ax, scenario)
+
+
+def draw_landing_fields(ax, scenario: Scenario) -> None:
+    """Each landing field as a triangle in the circle of its radius (a landing within it is a landing there),
+    labelled with its id."""
+    for k, f in enumerate(scenario.landing_fields):
+        ax.scatter(*f.at, marker="^", s=80, facecolors="none", edgecolors="tab:green",
+                   label="landing field" if k == 0 else None)
+        ax.add_patch(plt.Circle(f.at, f.radius_m, fill=False, ls="--", lw=0.9, color="tab:green"))
+        ax.annotate(f.id, f.at, textcoords="offset points", xytext=(6, -12), fontsize=8, color="tab:green")
 
 
 def draw_plan(scenario: Scenario, plan: Plan, path: str | Path, control_polygons: bool = False) -> Path:

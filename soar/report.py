@@ -202,12 +202,12 @@ def _route_xy(route: GliderRoute) -> np.ndarray:
 
 def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField, reached: set,
                 versions: list[Plan] = ()) -> bytes:
-    from soar.pictures import plt
+    from soar.pictures import draw_landing_fields, plt
 
     heights = np.concatenate([t["height_m"] for t in tracks.values()])
     z = float(np.median(heights)) if len(heights) else 100.0
     pts = np.concatenate([np.c_[t["x"], t["y"]] for t in tracks.values()] +
-                         [np.array([w.at for w in scenario.waypoints]).reshape(-1, 2)])
+                         [np.array([w.at for w in scenario.waypoints + scenario.landing_fields]).reshape(-1, 2)])
     lo, hi = pts.min(axis=0) - 300, pts.max(axis=0) + 300
     X, Y = np.meshgrid(np.linspace(lo[0], hi[0], 300), np.linspace(lo[1], hi[1], 300))
     W = air.updraft(X, Y, np.full_like(X, z))
@@ -235,6 +235,7 @@ def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField,
     for t in scenario.thermals:
         ax.scatter(*t.at, marker="D", s=90, facecolors="none", edgecolors="darkorange")
         ax.annotate(t.id, t.at, xytext=(6, -10), textcoords="offset points", fontsize=8)
+    draw_landing_fields(ax, scenario)
     ax.set_aspect("equal")
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("y north [m]")
@@ -322,6 +323,15 @@ def _air_rows(scenario: Scenario, summary: RunSummary) -> list[dict]:
                          "actual": _strength(real) if real else "none", "offset_m": offset,
                          "found": "yes" if t.found else "no"})
     return rows
+
+
+FIELD_COLUMNS = [("id", "landing field", "{}"), ("x", "x m", "{:.0f}"), ("y", "y m", "{:.0f}"),
+                 ("radius_m", "radius m", "{:.0f}")]
+FIELD_NOTE = "Where a glider may land safely besides its goal: a landing within the radius is a landing there."
+
+
+def _field_rows(scenario: Scenario) -> list[dict]:
+    return [{"id": f.id, "x": f.at[0], "y": f.at[1], "radius_m": f.radius_m} for f in scenario.landing_fields]
 
 
 def _cells(row: dict, columns) -> list[str]:
@@ -609,7 +619,7 @@ def _md_replans(summary: RunSummary) -> list[str]:
 def _markdown(scenario: Scenario, summary: RunSummary, sections: list[dict]) -> str:
     out = [f"# Energy report: {scenario.name}", "", _intro(scenario, summary), "", "## Arrival heights", "",
            _md_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS), "", *_md_air(scenario, summary),
-           *_md_replans(summary),
+           *_md_replans(summary), *_md_fields(scenario),
            "![map](report_map.png)", "",
            "## Cruise loss by model", "", CRUISE_NOTE, "", _md_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), ""]
     for g, s in zip(summary.gliders, sections):
@@ -625,6 +635,11 @@ def _markdown(scenario: Scenario, summary: RunSummary, sections: list[dict]) -> 
                 f"### Causes of the difference from the {_reference(s)} (flown - predicted, m of height)", "",
                 "\n".join(f"- {k}: {v:+.1f}" for k, v in s["causes"].items()), ""]
     return "\n".join(out)
+
+
+def _md_fields(scenario: Scenario) -> list[str]:
+    rows = _field_rows(scenario)
+    return ["## Landing fields", "", FIELD_NOTE, "", _md_table(rows, FIELD_COLUMNS), ""] if rows else []
 
 
 def _md_air(scenario: Scenario, summary: RunSummary) -> list[str]:
@@ -661,6 +676,8 @@ def _html(scenario: Scenario, summary: RunSummary, sections: list[dict], picture
              "<h3>Arrival heights</h3>", _html_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS),
              *_html_air(scenario, summary),
              *(["<h3>Replans</h3>", _html_table(_replan_rows(summary), REPLAN_COLUMNS)] if _replan_rows(summary) else []),
+             *(["<h3>Landing fields</h3>", f"<p>{html.escape(FIELD_NOTE)}</p>",
+                _html_table(_field_rows(scenario), FIELD_COLUMNS)] if scenario.landing_fields else []),
              "<h2>Map and height profiles</h2>", '<div class="figs">' + "".join(figures) + "</div>",
              "<h2>Cruise loss by model</h2>", f"<p>{html.escape(CRUISE_NOTE)}</p>",
              _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS)]

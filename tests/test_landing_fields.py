@@ -188,3 +188,75 @@ def test_a_sweep_of_the_forecast_alone_writes_no_forecast():
     base = tomllib.loads((RUNS / "thesis" / "s1.toml").read_text())
     vary = {"thermal_jitter_m": ("uniform", 0.0, 50.0)}
     assert "forecast" not in derive(base, {"thermal_jitter_m": 20.0}, np.random.default_rng(3), None, "d", vary=vary)
+
+
+# --- drawn wherever the scenario is drawn: one real flight of a layout with two fields ----------------------
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fields") / "run"
+    assert main(["fly", str(RUNS / "robustness" / "s1.toml"), "-o", str(out)]) in (0, 4)
+    return out, load_scenario(RUNS / "robustness" / "s1.toml")
+
+
+def ring_radii(points, centre) -> list[float]:
+    return [math.dist(p[:2], centre) for p in points]
+
+
+@pytest.mark.flight
+def test_the_mcap_scene_has_each_field_its_circle_and_its_id(flown):
+    import json
+
+    from mcap.reader import make_reader
+
+    out, scenario = flown
+    with open(out / "flight.mcap", "rb") as f:
+        _, _, message = next(make_reader(f).iter_messages(topics=["/plan"]))
+    entities = {e["id"]: e for e in json.loads(message.data)["entities"]}
+    for field in scenario.landing_fields:
+        e = entities[f"landing_field/{field.id}"]
+        cone = e["cylinders"][0]["pose"]["position"]
+        assert (cone["x"], cone["y"]) == field.at
+        ring = [(p["x"], p["y"]) for p in e["lines"][0]["points"]]
+        assert ring_radii(ring, field.at) == pytest.approx([field.radius_m] * len(ring))
+        assert e["texts"][0]["text"] == field.id
+
+
+@pytest.mark.flight
+def test_the_rrd_has_each_field_its_circle_and_its_id(flown):
+    import rerun.chunk
+
+    out, scenario = flown
+    batches = {c.entity_path: c.to_record_batch() for c in rerun.chunk.RrdReader(str(out / "flight.rrd")).store().stream()
+               if c.entity_path.startswith("/world/landing_fields")}
+    ids = [f.id for f in scenario.landing_fields]
+    points = batches["/world/landing_fields"]
+    assert points.column("Points3D:labels").to_pylist() == [ids]
+    assert [tuple(p[:2]) for p in points.column("Points3D:positions").to_pylist()[0]] == [f.at for f in scenario.landing_fields]
+    circles = batches["/world/landing_fields/radius"]
+    assert circles.column("LineStrips3D:labels").to_pylist() == [ids]
+    for field, strip in zip(scenario.landing_fields, circles.column("LineStrips3D:strips").to_pylist()[0]):
+        assert ring_radii(strip, field.at) == pytest.approx([field.radius_m] * len(strip), rel=1e-6)
+
+
+@pytest.mark.flight
+def test_the_report_names_each_field_and_draws_it_on_the_map(flown):
+    out, scenario = flown
+    md, page = (out / "report.md").read_text(), (out / "report.html").read_text()
+    assert "## Landing fields" in md and "<h3>Landing fields</h3>" in page
+    for field in scenario.landing_fields:
+        assert f"| {field.id} | {field.at[0]:.0f} | {field.at[1]:.0f} | {field.radius_m:.0f} |" in md
+        assert f"<td>{field.id}</td>" in page
+    assert (out / "report_map.png").stat().st_size > 0
+
+
+def test_the_plan_picture_draws_the_fields(tmp_path):
+    from dataclasses import replace
+
+    import planner
+    from soar.pictures import draw_plan
+
+    scenario = load_scenario(RUNS / "robustness" / "s1.toml")
+    plan = planner.plan(scenario, vsp_only=True)
+    with_fields = draw_plan(scenario, plan, tmp_path / "with.png").read_bytes()
+    without = draw_plan(replace(scenario, landing_fields=()), plan, tmp_path / "without.png").read_bytes()
+    assert with_fields.startswith(b"\x89PNG") and with_fields != without

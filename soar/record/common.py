@@ -17,6 +17,12 @@ def thermal_cylinder(thermal: Thermal) -> tuple[float, float]:
     return min(thermal.top_m, CYLINDER_TOP_M), CYLINDER_RADIUS_M
 
 
+def field_circle(field, points: int = 48) -> np.ndarray:
+    """The circle of a landing field's radius, closed, as (x, y) rows: a landing within it is a landing there."""
+    a = np.linspace(0.0, 2 * np.pi, points + 1)
+    return np.c_[field.at[0] + field.radius_m * np.cos(a), field.at[1] + field.radius_m * np.sin(a)]
+
+
 def event_text(event: dict) -> str:
     """An event's fields but its time and type, as ``key=value`` pairs (floats to two decimals)."""
     return ", ".join(f"{k}={v:.2f}" if isinstance(v, float) else f"{k}={v}"
