@@ -164,7 +164,7 @@ def print_table(header: tuple[str, ...], lines: list[list[str]]) -> None:
 
 def outcome_table(rows: list[dict], latencies: list[tuple[str, str, float]], samples: set[str]) -> None:
     print_table(COLUMNS, [way_row(name, [r for r in rows if r["way"] == label and sample_of(r["run_id"]) in samples],
-                                  [s for way, s, sample in latencies if way == label and sample in samples])
+                                  [s for way, sample, s in latencies if way == label and sample in samples])
                           for name, label in WAYS])
 
 

@@ -3,6 +3,7 @@ CLI's one-line error and exit code, not a traceback (a reviewer runs ``bench/fli
 seen)."""
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -71,7 +72,7 @@ def test_the_robustness_bench_flies_each_way_and_its_counts_add_up(tmp_path):
     sweep = tmp_path / "tiny.toml"
     sweep.write_text(changed(sweep_text, ("samples = 10", "samples = 1"),
                              ('scenarios = ["../thesis/s1.toml", "../thesis/s2.toml", "../thesis/s3.toml"]',
-                              f'scenarios = ["{ROOT / "runs" / "thesis" / "s1.toml"}"]')))
+                              f'scenarios = ["{ROOT / "runs" / "thesis" / "s2.toml"}"]')))
     run = subprocess.run([sys.executable, str(ROOT / "bench" / "robustness.py"), "--sweep", str(sweep), "-o",
                           str(tmp_path / "runs")], capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr
@@ -87,8 +88,12 @@ def test_the_robustness_bench_flies_each_way_and_its_counts_add_up(tmp_path):
         for row in table.values():
             assert count(row["runs"]) == runs
             flown = runs - count(row["runs infeasible"]) - count(row["runs failed"])
-            assert count(row["gliders"]) == 2 * flown              # s1 has two gliders
+            assert count(row["gliders"]) == 2 * flown              # s2 has two gliders
             assert count(row["gliders"]) == sum(count(row[k]) for k in ("at goal", "at a field", "lost", "other"))
+    for way, label in zip(ways, ("noreplan", "alone", "shared", "hindsight")):    # every replan the flights logged
+        logged = [json.loads(f.read_text())["replans"] for f in (tmp_path / "runs").glob(f"*-{label}-*/summary.json")]
+        assert count(everything[way]["replans"]) == sum(map(len, logged))
+        assert (everything[way]["replan latency s (median, max)"] == "-") == (not any(logged))
     assert count(everything["replanning off"]["replans"]) == 0 == count(everything[ways[3]]["replans"])
     risk = table_rows(run.stdout, "Risk picture:")
     assert list(risk) == list(ways)
