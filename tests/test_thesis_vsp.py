@@ -10,6 +10,7 @@ from planner.scenario import load_scenario
 from planner.vsp import SOLVERS, plan_visits
 from soar.cli import main
 
+pytestmark = pytest.mark.usefixtures("lns_kernel")        # its solvers include lns
 THESIS = Path(__file__).resolve().parent.parent / "runs" / "thesis"
 
 

@@ -11,6 +11,7 @@ from planner.scenario import Glider, InterestPoint, Scenario, Thermal
 from planner.vsp import SOLVERS
 from planner.vsp.problem import VspProblem
 
+pytestmark = pytest.mark.usefixtures("lns_kernel")        # its solvers include lns
 FAST = ["blgs", "dp"]
 
 

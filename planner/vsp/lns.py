@@ -61,9 +61,10 @@ def default_patience(problem: VspProblem) -> int:
 
 def arrays(problem: VspProblem) -> tuple:
     """The problem as the kernel reads it (``delta`` per glider, so that it may differ between gliders; ``legs``
-    every leg cost per glider in one table, start as the last row and goal as the last column)."""
+    every leg cost per glider in one table, start as the last row and goal as the last column). Every array is
+    writeable, whatever the number of gliders, so that numba compiles (and caches) the kernel for one signature."""
     n_v, n = problem.n_v, problem.n_wp
-    delta = np.broadcast_to(np.atleast_2d(problem.delta), (n_v, n))
+    delta = np.array(np.broadcast_to(np.atleast_2d(problem.delta), (n_v, n)), dtype=float, order="C")   # not a view
     legs = np.empty((n_v, n + 1, n + 1))
     legs[:, :n, :n] = problem.dist
     legs[:, n, :n] = problem.from_start
@@ -71,7 +72,7 @@ def arrays(problem: VspProblem) -> tuple:
     legs[:, n, n] = problem.start_goal
     return (np.ascontiguousarray(problem.dist, dtype=float), np.ascontiguousarray(problem.from_start, dtype=float),
             np.ascontiguousarray(problem.to_goal, dtype=float), np.ascontiguousarray(problem.start_goal, dtype=float),
-            np.ascontiguousarray(problem.energy, dtype=float), np.ascontiguousarray(delta, dtype=float),
+            np.ascontiguousarray(problem.energy, dtype=float), delta,
             np.ascontiguousarray(problem.units, dtype=np.int64), legs)
 
 
