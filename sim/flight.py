@@ -28,6 +28,7 @@ from sim.records import FlightRecord
 from sim.replanning import GliderNow, Observation, Replanner
 from sim.route import Projection
 from sim.sensors import Sensors
+from sim.separation import SeparationMonitor
 from sim.tactics import SafeLanding, Tactics, field_at
 from sim.thermalling import ThermalVisit
 
@@ -293,8 +294,9 @@ def fly_plan(scenario: Scenario, plan: Plan, air: ThermalField | None = None, co
         pilots = start_pilots(scenario, plan, air, config, recorders, seed, start_airframe)
         for pilot in pilots:
             pilot.autopilot.team = replanner
-        _lockstep(pilots, replanner)
-        return [p.finish() for p in pilots]
+        separation = SeparationMonitor(load_params(scenario.aircraft).safety)
+        _lockstep(pilots, replanner, separation)
+        return [_with_separation(p.finish(), separation) for p in pilots]
     finally:
         for recorder in recorders:
             recorder.close()
@@ -311,9 +313,11 @@ def start_pilots(scenario: Scenario, plan: Plan, air: ThermalField, config: Flig
             for route in plan.routes.gliders]
 
 
-def _lockstep(pilots: list[Pilot], replanner: Replanner | None = None) -> None:
+def _lockstep(pilots: list[Pilot], replanner: Replanner | None = None,
+              separation: SeparationMonitor | None = None) -> None:
     limits = [p.timeout_s() for p in pilots]
     active = list(range(len(pilots)))
+    logged = [0] * len(pilots)
     while active:
         for k in list(active):
             pilot = pilots[k]
@@ -322,5 +326,27 @@ def _lockstep(pilots: list[Pilot], replanner: Replanner | None = None) -> None:
             pilot.result.wall_time_s += time.perf_counter() - started
             if not flying:
                 active.remove(k)
+        if separation is not None and len(pilots) > 1:
+            _watch_separation(pilots, logged, separation)
         if replanner is not None and active:
             replanner.poll(pilots, pilots[active[0]].airframe.time_s)
+
+
+def _watch_separation(pilots: list[Pilot], logged: list[int], separation: SeparationMonitor) -> None:
+    """The records the gliders logged this round (in lockstep: one logging step for all, or none), to the
+    separation monitor; a loss of separation is an event of both gliders."""
+    new = {}
+    for k, pilot in enumerate(pilots):
+        if len(pilot.log.records) > logged[k]:
+            logged[k] = len(pilot.log.records)
+            new[pilot.id] = pilot.log.records[-1]
+    for loss in separation.observe(new) if len(new) > 1 else ():
+        for pilot in pilots:
+            if pilot.id in loss.closest.gliders:
+                pilot.log.event(loss.as_event())
+
+
+def _with_separation(flight: GliderFlight, separation: SeparationMonitor) -> GliderFlight:
+    flight.min_separation = separation.closest.get(flight.id)
+    flight.separation_losses = [loss.as_event() for loss in separation.losses_of(flight.id)]
+    return flight

@@ -40,6 +40,8 @@ class GliderFlight:
     final_height_m: float = 0.0
     rejoin_max_m: float = 0.0
     landing_field: str | None = None                     # the field it landed at (outcome landed_at_field)
+    min_separation: object = None                        # a sim.separation.Approach: the closest teammate
+    separation_losses: list = field(default_factory=list)    # each loss of separation it was in (event dicts)
     wall_time_s: float = 0.0
     steps: int = 0                                       # JSBSim steps flown
 

@@ -119,16 +119,28 @@ class CentringGains:
 
 
 @dataclass(frozen=True)
+class SafetyVolume:
+    """The separation two gliders must keep (``sim.separation``): being inside both distances at once is a loss of
+    separation. A scenario's ``[safety]`` table overrides them."""
+
+    separation_horizontal_m: float = parameter("m", 5.0, 1000.0, "horizontal distance: EUROCONTROL's near mid-air "
+                                               "collision volume is 150 m (full-size), small UAVs use about 50 m")
+    separation_vertical_m: float = parameter("m", 2.0, 300.0, "vertical distance: 30 m full-size (EUROCONTROL), about "
+                                             "15 m for small UAVs")
+
+
+@dataclass(frozen=True)
 class AircraftParams:
     inner: InnerGains
     guidance: GuidanceGains
     thermal: ThermalGains
     sensors: SensorNoise
     centring: CentringGains
+    safety: SafetyVolume
 
 
 SECTIONS = {"inner": InnerGains, "guidance": GuidanceGains, "thermal": ThermalGains, "sensors": SensorNoise,
-            "centring": CentringGains}
+            "centring": CentringGains, "safety": SafetyVolume}
 #: the sections whose gains JSBSim's systems read, as ``ap/gain/<name>``
 JSBSIM_SECTIONS = ("inner", "guidance")
 

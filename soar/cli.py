@@ -5,7 +5,10 @@ naming file, field and value; also an output that cannot be written, a problem t
 output folder holding an earlier run without ``--overwrite``), 3 no feasible plan (no joint visitation plan, or
 a PH route that breaks a constraint; the plan file is written in the second case), 4 a flight that did not reach
 its goal (``soar fly``; every file is written all the same), 5 some ``soar batch`` run failed (an error row,
-run again by the same command; landing out is a result, not a failure), 70 an internal error (a bug: one line,
+run again by the same command; landing out is a result, not a failure), 6 a recording failed (``soar fly``:
+flight.mcap or flight.rrd could not be written, one line each naming it; the flight, summary.json, the report
+and the IGC files are written all the same; a live viewer that does not answer is only a warning, and the
+recording goes to flight.rrd), 70 an internal error (a bug: one line,
 the traceback with COOPSOAR_DEBUG=1), 130 Ctrl-C,
 143 SIGTERM (one line each; the recordings are closed first).
 """
@@ -20,20 +23,17 @@ import threading
 from pathlib import Path
 
 import planner
-from planner.aircraft import PolarError
-from planner.planning import InfeasibleScenario, route_problems, summary_lines
-from planner.plans import write_plan
-from planner.scenario import ScenarioError
+from planner import InfeasibleScenario, PolarError, ScenarioError, route_problems, summary_lines, write_plan
 from planner.vsp import SOLVERS, ProblemTooLarge, lns_options
 from sim.params import AircraftError, check_flyable
-from soar.formats.cup import load_scenario
-from soar.mission import planned_here, scenario_digest
+from soar.formats.cup import load_scenario, scenario_digest
 
 EXIT_DAMAGED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
 EXIT_FLIGHT_FAILED = 4
 EXIT_RUNS_FAILED = 5
+EXIT_RECORDER_FAILED = 6
 EXIT_INTERNAL = 70
 REFUSED = (ScenarioError, AircraftError, PolarError, ProblemTooLarge, InfeasibleScenario)   # one line, no traceback
 
@@ -72,7 +72,7 @@ def _large_mission_lines(plan) -> list[str]:
 def _import_top(args: argparse.Namespace) -> int:
     import tomli_w
 
-    from planner.top import TopFormatError, read_top, scenario_document
+    from planner import TopFormatError, read_top, scenario_document
 
     try:
         document = scenario_document(read_top(args.file), args.scale, args.file)
@@ -142,12 +142,12 @@ def _add_import_top(commands) -> None:
     top = commands.add_parser("import-top", help="convert a Team Orienteering Problem instance into a scenario")
     top.add_argument("file", help="TOP instance (Chao, Golden and Wasil format)")
     top.add_argument("-o", "--output", required=True, help="scenario TOML to write")
-    top.add_argument("--scale", type=float, default=100.0, help="metres per TOP unit (default 100)")
+    top.add_argument("--scale", type=positive_number, default=100.0, help="metres per TOP unit (default 100)")
     top.set_defaults(run=_import_top)
 
 
 def _fly(args: argparse.Namespace) -> int:
-    from soar.mission import run_mission
+    from soar.mission import planned_here, run_mission
     from soar.report import build_report
     from soar.summary import summary_table
 
@@ -174,9 +174,17 @@ def _fly(args: argparse.Namespace) -> int:
     for line in problems:
         print(f"report: {line}", file=sys.stderr)
     print(f"wrote {out / 'report.html'}")
+    for line in result.recorder_failures:
+        print(f"error: recording failed: {line}", file=sys.stderr)
+    if result.recorder_failures:
+        return EXIT_RECORDER_FAILED
     return 0 if result.all_at_goal else EXIT_FLIGHT_FAILED
 
 
+FLY_EXIT_STATUS = ("exit status: 0 every glider at its goal, 2 bad input, 3 no feasible plan, 4 a glider not at its "
+                   "goal, 6 a recording (flight.mcap or flight.rrd) failed: every other file is written, and stderr "
+                   "names it. A live viewer (--rerun spawn or connect) that does not answer is a warning: the "
+                   "recording goes to flight.rrd.")
 RERUN_MODES = ("save", "spawn", "connect ADDR", "off")
 
 
@@ -244,7 +252,8 @@ def _batch(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
 
     path = run_batch(args.sweep, args.output or Path("out") / Path(args.sweep).stem, workers=args.workers,
-                     scheduler=args.scheduler, dask_local=args.dask_local, record=args.record)
+                     scheduler=args.scheduler, dask_local=args.dask_local, record=args.record,
+                     overwrite=args.overwrite)
     rows = read_results(path)
     runs = {r["run_id"] for r in rows}
     ok = {r["run_id"] for r in rows} - {r["run_id"] for r in rows if r["outcome"] != "goal"}
@@ -290,7 +299,7 @@ def folder_problem(folder: str) -> str | None:
 
 
 def _polar(args: argparse.Namespace) -> int:
-    from planner.aircraft import polar_file
+    from planner import polar_file
     from sim.params import aircraft_dir
     from sim.polar import measure_polar
     from soar.pictures import draw_polar
@@ -322,7 +331,7 @@ def write_polar(document: dict, path: str | Path) -> Path:
 
 
 def _field(args: argparse.Namespace) -> int:
-    from planner.air import ThermalField
+    from planner import ThermalField
     from soar.pictures import draw_field
 
     scenario = load_scenario(args.scenario)
@@ -347,7 +356,7 @@ def _export_waypoints(args: argparse.Namespace) -> int:
 
 
 def _export_mission(args: argparse.Namespace) -> int:
-    from planner.plans import plan_to_dict, read_plan
+    from planner import plan_to_dict, read_plan
     from sim.geodesy import DEFAULT_ORIGIN, LocalFrame
     from soar.formats.mission import export_missions
 
@@ -469,7 +478,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_large_mission_options(plan)
     plan.set_defaults(run=_plan)
     _add_import_top(commands)
-    fly = commands.add_parser("fly", help="plan (or take --plan) and fly every glider in JSBSim")
+    fly = commands.add_parser("fly", help="plan (or take --plan) and fly every glider in JSBSim", epilog=FLY_EXIT_STATUS)
     fly.add_argument("scenario")
     fly.add_argument("-o", "--output", help="output folder (default out/<scenario>)")
     fly.add_argument("--seed", type=seed_number, default=0,
@@ -498,6 +507,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="what each run records: none (summary.json and tracks.npz only; the fastest), mcap "
                             "(also flight.mcap, which soar report reads; the default) or all (also flight.rrd for "
                             "the Rerun viewer)")
+    batch.add_argument("--overwrite", action="store_true",
+                       help="replace the batch of another sweep in the output folder, flying every run again "
+                            "(without it, such a folder is refused)")
     batch.set_defaults(run=_batch)
     report = commands.add_parser("report", help="planner-versus-physics energy report of a run folder")
     report.add_argument("folder")

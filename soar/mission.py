@@ -4,21 +4,18 @@ from __future__ import annotations
 
 import contextlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import planner
-from planner.air import ThermalField
-from planner.planning import require_flyable
-from planner.plans import Plan, plan_to_dict, read_plan, write_plan
-from planner.scenario import Scenario, ScenarioError
+from planner import Plan, Scenario, ScenarioError, ThermalField, plan_to_dict, read_plan, require_flyable, write_plan
 from sim.flight import GliderFlight, fly_plan
 from sim.params import check_flyable
 from sim.replanning import Replanner
-from soar.formats.cup import load_scenario, resolved_scenario_text
+from soar.formats.cup import load_scenario, resolved_scenario_text, scenario_digest
 from soar.formats.hooks import LAYOUT_NAME, write_flight_files
-from soar.record import close_all, open_recorders
-from soar.summary import mission_summary, write_summary
+from soar.record import close_all, open_recorders, recorder_failures
+from soar.summary import RunSummary, mission_summary, write_summary
 from soar.tracks import write_tracks
 
 
@@ -27,8 +24,9 @@ class MissionResult:
     scenario: Scenario
     plan: Plan
     flights: list[GliderFlight]
-    summary: dict
+    summary: RunSummary
     folder: Path
+    recorder_failures: list[str] = field(default_factory=list)   # one line each: the recordings that failed
 
     @property
     def all_at_goal(self) -> bool:
@@ -44,20 +42,6 @@ STAGING = ".coopsoar-new"            # a run that replaces another is written he
 LOCK = ".coopsoar.lock"              # held (flock) by the run writing into the folder
 RUN_PATTERNS = (".partial-*", "report_*.png", "scenario-*.toml", "igc/*.igc", "plans/*.json", "plans/.partial-*",
                 "igc/.partial-*")   # the names of the rest of what a run writes: the manifest tells whose they are
-
-
-def scenario_digest(scenario_path: str | Path) -> str:
-    """sha256 of the scenario as read: its TOML document with any SeeYou waypoint names resolved, in a canonical
-    JSON form (comments, key order and number spelling do not count; a changed CUP file does)."""
-    import hashlib
-    import json
-
-    from planner.scenario import read_document
-    from soar.formats.cup import resolve_names
-
-    document = resolve_names(read_document(scenario_path), Path(scenario_path))
-    canonical = json.dumps(document, sort_keys=True, separators=(",", ":"), default=str, ensure_ascii=False)
-    return "sha256:" + hashlib.sha256(canonical.encode()).hexdigest()
 
 
 def planned_here(folder: Path, digest: str) -> Path | None:
@@ -259,13 +243,12 @@ def _mission_into(folder: Path, scenario_path: str | Path, scenario: Scenario, p
     versions = replanner.versions if replanner else [plan]
     for k, version in enumerate(versions):
         write_plan(version, folder / "plans" / f"{k:03d}.json")
-    summary = mission_summary(scenario, plan, flights, seed)
-    summary["replanning"] = {"replan": replan, "share_thermals": share_thermals}
-    summary["replans"] = [r.as_dict() for r in replanner.log] if replanner else []
+    summary = mission_summary(scenario, plan, flights, seed, {"replan": replan, "share_thermals": share_thermals},
+                              [r.as_dict() for r in replanner.log] if replanner else [])
     _atomic(folder / "summary.json", lambda path: write_summary(summary, path))
     _atomic(folder / "tracks.npz", lambda path: write_tracks(flights, path))
     write_flight_files(folder, scenario, plan_to_dict(plan), {f.id: f.records for f in flights})
-    return MissionResult(scenario, plan, flights, summary, folder)
+    return MissionResult(scenario, plan, flights, summary, folder, recorder_failures(recorders))
 
 
 def flyable_plan(scenario_path: str | Path, plan_path: str | Path | None = None) -> tuple[Scenario, Plan]:

@@ -314,3 +314,16 @@ def resolved_scenario_text(path) -> str | None:
     doc = read_document(path)
     resolved = resolve_names(doc, Path(path))
     return None if resolved is doc else tomli_w.dumps(resolved)
+
+
+def scenario_digest(scenario_path: str | Path) -> str:
+    """sha256 of the scenario as read: its TOML document with any SeeYou waypoint names resolved, in a canonical
+    JSON form (comments, key order and number spelling do not count; a changed CUP file does)."""
+    import hashlib
+    import json
+
+    from planner import read_document
+
+    document = resolve_names(read_document(scenario_path), Path(scenario_path))
+    canonical = json.dumps(document, sort_keys=True, separators=(",", ":"), default=str, ensure_ascii=False)
+    return "sha256:" + hashlib.sha256(canonical.encode()).hexdigest()

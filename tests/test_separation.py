@@ -1,0 +1,66 @@
+"""Separation between teammates as flown (sim.separation): the monitor on hand-made records, and on whole
+missions flown on the point mass — two routes that cross at the same time lose separation, routes apart do not."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import planner
+from planner import ThermalField
+from planner.scenario import parse_scenario
+from sim.flight import fly_plan
+from sim.params import SafetyVolume, load_params
+from sim.point_mass import start_point_mass
+from sim.records import FlightRecord
+from sim.separation import SeparationMonitor
+
+VOLUME = SafetyVolume(50.0, 15.0)
+
+
+def record(t: float, x: float, y: float, height: float, mode: int = 0) -> FlightRecord:
+    return FlightRecord(t, x, y, height, *([0.0] * 9), mode, *([0.0] * 3), *([math.nan] * 6), 0)
+
+
+def test_a_loss_is_inside_both_distances_from_its_start_to_its_end_at_its_closest():
+    monitor = SeparationMonitor(VOLUME)
+    assert monitor.observe({"a": record(0.0, 0.0, 0.0, 100.0), "b": record(0.0, 100.0, 0.0, 100.0)}) == []
+    assert monitor.observe({"a": record(0.1, 0.0, 0.0, 100.0), "b": record(0.1, 40.0, 0.0, 120.0)}) == []  # above
+    (began,) = monitor.observe({"a": record(0.2, 0.0, 0.0, 100.0), "b": record(0.2, 40.0, 0.0, 110.0)})
+    monitor.observe({"a": record(0.3, 0.0, 0.0, 100.0), "b": record(0.3, 30.0, 0.0, 105.0, mode=1)})
+    monitor.observe({"a": record(0.4, 0.0, 0.0, 100.0), "b": record(0.4, 80.0, 0.0, 105.0)})
+    (loss,) = monitor.losses
+    assert loss is began and (loss.start_t, loss.end_t, loss.closest.t) == (0.2, 0.3, 0.3)
+    assert loss.closest.horizontal_m == 30.0 and loss.closest.vertical_m == 5.0 and loss.modes == ("cruise", "cruise")
+    assert monitor.closest["a"].distance_m == pytest.approx(math.hypot(30.0, 5.0))
+    assert monitor.closest["b"].other("b") == "a" and monitor.losses_of("a") == monitor.losses_of("b") == [loss]
+
+
+def test_the_volume_of_each_aircraft_is_its_own():
+    assert load_params("coopsoar-uav").safety == SafetyVolume(50.0, 15.0)
+    assert load_params("sgs126").safety == SafetyVolume(150.0, 30.0)
+
+
+def crossing(offset_m: float) -> dict:
+    """Two gliders whose straight routes cross at right angles, both 1.5 km from the crossing at the start, at the
+    same height: at the same time there, or ``offset_m`` apart along one route."""
+    return {"scenario": {"name": "crossing"}, "planner": {"energy_model": "thesis"},
+            "glider": [{"id": "g1", "start": [-1500.0, 0.0], "heading_deg": 90.0, "goal": [1500.0, 0.0],
+                        "altitude_m": 200.0},
+                       {"id": "g2", "start": [0.0, -1500.0 - offset_m], "heading_deg": 0.0, "goal": [0.0, 1500.0],
+                        "altitude_m": 200.0}]}
+
+
+@pytest.mark.parametrize("offset_m, lost", [(0.0, True), (600.0, False)])
+def test_routes_that_cross_at_one_time_lose_separation_and_apart_they_do_not(offset_m, lost):
+    scenario = parse_scenario(crossing(offset_m))
+    flights = fly_plan(scenario, planner.plan(scenario), ThermalField.actual(scenario), start_airframe=start_point_mass)
+    g1, g2 = flights
+    assert (len(g1.separation_losses) == 1) is lost and g1.separation_losses == g2.separation_losses
+    assert g1.min_separation == g2.min_separation and g1.min_separation.other("g1") == "g2"
+    events = [e for e in g1.events if e["type"] == "separation_loss"]
+    assert len(events) == (1 if lost else 0)
+    if lost:
+        assert g1.min_separation.distance_m < 15.0 and events[0]["gliders"] == ["g1", "g2"]
+    else:
+        assert g1.min_separation.distance_m > 400.0
