@@ -170,6 +170,10 @@ def _fly(args: argparse.Namespace) -> int:
                          overwrite=args.overwrite, replan=args.replan == "on",
                          share_thermals=args.share_thermals == "on", then=report)
     print("\n".join(summary_table(result.summary)))
+    for loss in result.summary.separation_losses:
+        print(f"warning: separation lost between {' and '.join(loss['gliders'])} at t = {loss['t']:.1f} s "
+              f"(closest {loss['horizontal_m']:.0f} m apart, {loss['vertical_m']:.0f} m above each other, "
+              f"{' / '.join(loss['modes'])})", file=sys.stderr)
     print(f"wrote {out / 'summary.json'}")
     for line in problems:
         print(f"report: {line}", file=sys.stderr)

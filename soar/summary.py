@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from importlib.metadata import version
 from pathlib import Path
 
@@ -95,6 +95,15 @@ class GliderSummary:
     sideslip_max_deg: float
     sim_time_s: float
     wall_time_s: float
+    landing_field: str | None = None          # the field it landed at (outcome landed_at_field)
+    goal_probability: float | None = None     # the plan's estimate (planner.risk)
+    decisions: list[dict] = field(default_factory=list)   # the tactics' decisions, each with its time and reason
+    min_separation_m: float | None = None     # 3-D distance to the nearest teammate, at its closest
+    min_separation_horizontal_m: float | None = None
+    min_separation_vertical_m: float | None = None
+    min_separation_with: str | None = None
+    min_separation_t_s: float | None = None
+    separation_losses: int = 0                # losses of separation it was in (sim.separation)
 
     @classmethod
     def from_dict(cls, document: dict) -> GliderSummary:
@@ -113,6 +122,7 @@ class RunSummary:
     versions: dict[str, str]
     gliders: list[GliderSummary]
     replanning: dict | None
+    separation_losses: list[dict] = field(default_factory=list)    # every loss of separation of the run
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -238,19 +248,51 @@ def glider_summary(scenario: Scenario, route: GliderRoute, visits: GliderVisits,
         sideslip_max_deg=float(np.degrees(np.max(np.abs(r["sideslip_rad"])))) if len(r["t"]) else 0.0,
         sim_time_s=float(r["t"][-1]) if len(r["t"]) else 0.0,
         wall_time_s=flight.wall_time_s,
+        landing_field=flight.landing_field,
+        decisions=[_decision(e) for e in flight.events if e["type"] in DECISIONS],
+        **_separation(flight),
     )
+
+
+#: the events that are the tactics' and the replanner's decisions (summary.json's ``decisions``)
+DECISIONS = ("thermal_left", "final_glide", "diverted", "landing", "replanned", "replan_failed")
+
+
+def _decision(event: dict) -> dict:
+    """A decision as summary.json gives it: its time, what was decided, and why."""
+    what = {"thermal_left": lambda e: f"left thermal {e['id']} ({e['reason']}) after a search of "
+                                      f"{e['search_time_s']:.0f} s at {e['height_m']:.0f} m",
+            "final_glide": lambda e: "final glide: kept going home",
+            "diverted": lambda e: f"diverted to field {e['field']} at {e['height_m']:.0f} m",
+            "landing": lambda e: f"sent to land: {e['landing']}",
+            "replanned": lambda e: f"replanned: {e['before']} -> {e['after']}",
+            "replan_failed": lambda e: "replan failed"}[event["type"]](event)
+    why = event.get("reason") or event.get("trigger") or event.get("detail", "")
+    return {"t_s": event["t"], "type": event["type"], "decision": what, "reason": str(why)[:300]}
+
+
+def _separation(flight: GliderFlight) -> dict:
+    closest = flight.min_separation
+    if closest is None:
+        return {"separation_losses": len(flight.separation_losses)}
+    return {"min_separation_m": closest.distance_m, "min_separation_horizontal_m": closest.horizontal_m,
+            "min_separation_vertical_m": closest.vertical_m, "min_separation_with": closest.other(flight.id),
+            "min_separation_t_s": closest.t, "separation_losses": len(flight.separation_losses)}
 
 
 def mission_summary(scenario: Scenario, plan: Plan, flights: list[GliderFlight], seed: int,
                     replanning: dict | None = None, replans: list[dict] = ()) -> RunSummary:
     """The run's summary: ``replanning`` the flags it flew with, ``replans`` each replan's record."""
     actual = ThermalField.actual(scenario)
+    gliders = [glider_summary(scenario, route, plan.visits.glider(route.id), f, actual)
+               for route, f in zip(plan.routes.gliders, flights)]
+    for g in gliders:
+        g.goal_probability = plan.risk.glider(g.id).goal_probability if plan.risk is not None else None
+    losses = {(tuple(e["gliders"]), e["t"]): e for f in flights for e in f.separation_losses}
     return RunSummary(
         scenario=scenario.name, seed=seed, aircraft=scenario.aircraft, reserve_m=scenario.planner.reserve_m,
         replans=list(replans), versions={p: version(p) for p in ("coopsoar", "jsbsim", "numpy")},
-        gliders=[glider_summary(scenario, route, plan.visits.glider(route.id), f, actual)
-                 for route, f in zip(plan.routes.gliders, flights)],
-        replanning=replanning)
+        gliders=gliders, replanning=replanning, separation_losses=sorted(losses.values(), key=lambda e: e["t"]))
 
 
 def write_summary(summary: RunSummary, path: str | Path) -> Path:

@@ -94,3 +94,38 @@ def test_with_a_field_in_reach_and_the_only_thermal_missing_the_glider_lands_at_
     for replan in (False, True):
         flights, _ = fly(doc, replan=replan)
         assert flights["g1"].outcome == "landed_at_field" and flights["g1"].landing_field == "farm"
+
+
+def test_summary_json_says_where_each_glider_landed_what_it_decided_and_why(tmp_path):
+    """`soar fly` of the field case: summary.json gives the outcome, the field, each decision with its time and
+    reason, and the plan's goal probability; the report names the field."""
+    import json
+
+    import tomli_w
+
+    from soar.cli import main
+
+    doc = case_no_way_home(7000.0)
+    doc["landing_field"] = [{"id": "farm", "at": [3000.0, -300.0]}]
+    path = tmp_path / "field.toml"
+    path.write_text(tomli_w.dumps(doc))
+    assert main(["fly", str(path), "-o", str(tmp_path / "run"), "--rerun", "off"]) == 4       # not at its goal
+    (g1,) = json.loads((tmp_path / "run" / "summary.json").read_text())["gliders"]
+    assert g1["outcome"] == "landed_at_field" and g1["landing_field"] == "farm"
+    kinds = [d["type"] for d in g1["decisions"]]
+    assert kinds.index("thermal_left") < kinds.index("diverted")
+    diverted = next(d for d in g1["decisions"] if d["type"] == "diverted")
+    assert "farm" in diverted["decision"] and diverted["reason"] and diverted["t_s"] > 0
+    assert 0.0 < g1["goal_probability"] <= 1.0
+    assert g1["separation_losses"] == 0 and g1["min_separation_m"] is None          # it flew alone
+    assert "farm" in (tmp_path / "run" / "report.md").read_text()
+
+
+def test_a_team_flight_reports_each_gliders_closest_teammate(s1_run):
+    import json
+
+    summary = json.loads((s1_run / "summary.json").read_text())
+    g1, g2 = summary["gliders"]
+    assert g1["min_separation_with"] == "g2" and g2["min_separation_with"] == "g1"
+    assert g1["min_separation_m"] == g2["min_separation_m"] > 50.0
+    assert summary["separation_losses"] == [] and g1["separation_losses"] == 0
