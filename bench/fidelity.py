@@ -62,9 +62,9 @@ def fly_case(case: tuple) -> list[dict]:
             result = run_mission(path, Path(folder) / "run", record="none", replan=False)    # the plan as made
         except InfeasibleScenario:
             return [{**base, "glider": "-", "outcome": "infeasible"}]
-        return [{**base, "glider": g["id"], "outcome": g["outcome"], "flown": g["final_height_m"],
-                 "predicted": g["predicted_arrival_height_m"], "ips": len(g["interest_points_reached"]),
-                 "reserve": result.scenario.planner.reserve_m} for g in result.summary["gliders"]]
+        return [{**base, "glider": g.id, "outcome": g.outcome, "flown": g.final_height_m,
+                 "predicted": g.predicted_arrival_height_m, "ips": len(g.interest_points_reached),
+                 "reserve": result.scenario.planner.reserve_m} for g in result.summary.gliders]
 
 
 def error_table(rows: list[dict], model: str) -> list[str]:

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.aircraft import DEFAULT_AIRCRAFT, polar_defaults
+from planner.conversions import height_of_range, range_of_height, wind_vector
 from planner.flight_mechanics import DEFAULT_BANK_LIMIT_DEG
 
 DEFAULT_GLIDE_RATIO = 20.0
@@ -439,7 +440,7 @@ def _glider(path: Path, t: Table, ident: str, settings: PlannerSettings) -> Glid
     altitude = None
     if _exactly_one(t, "altitude_m", "energy_m") == "altitude_m":
         altitude = t.number("altitude_m")
-        energy = (altitude - settings.reserve_m) * settings.glide_ratio
+        energy = range_of_height(altitude, settings.reserve_m, settings.glide_ratio)
         if energy < 0:
             t.fail("altitude_m", f"below the reserve of {settings.reserve_m:g} m (negative energy)")
     else:
@@ -563,12 +564,6 @@ def _actual_thermal(t: Table, forecast: Thermal) -> Thermal | None:
     size = t.number(size_key, forecast.size_m, positive=True)
     top = size if forecast.model == "allen" else t.number("zi_m", forecast.top_m, positive=True)
     return replace(forecast, at=at, strength_mps=strength, size_m=size, top_m=top)
-
-
-def wind_vector(from_deg: float, speed_mps: float) -> tuple[float, float]:
-    """(east, north) velocity of a wind blowing *from* a compass direction."""
-    a = math.radians(from_deg)
-    return (-speed_mps * math.sin(a), -speed_mps * math.cos(a))
 
 
 def _bounding_area(points: list[Point]) -> float:
@@ -740,7 +735,8 @@ def _ceiling_above_the_starts(t: Table, scenario: Scenario) -> None:
     if s.reserve_m >= s.ceiling_m:
         t.fail("ceiling_m", f"must be above the reserve_m of {s.reserve_m:g} m")
     for i, glider in enumerate(scenario.gliders):
-        start = glider.altitude_m if glider.altitude_m is not None else s.reserve_m + glider.energy_m / s.glide_ratio
+        start = glider.altitude_m if glider.altitude_m is not None else \
+            height_of_range(glider.energy_m, s.reserve_m, s.glide_ratio)
         if start > s.ceiling_m:
             t.fail("ceiling_m", f"must be at least glider[{i}]'s start height of {start:g} m (no glider starts "
                                 "above the ceiling)")

@@ -37,7 +37,7 @@ import numpy as np
 from planner import ENERGY_MODELS, NAME_PATTERN, NAME_RULE, THERMAL_DEFAULTS, InfeasibleScenario, ScenarioError, Table
 from sim.params import AircraftError, aircraft_dir, check_flyable
 from soar.formats.cup import load_scenario, resolve_names
-from soar.summary import percent_error
+from soar.summary import RunSummary, percent_error
 
 SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft", "energy_model", "replan", "share_thermals"}
 MAX_RUNS = 10_000           # runs per sweep (samples x scenarios x aircraft x models): each writes a folder first
@@ -343,28 +343,28 @@ def run_task(task: Task) -> list[dict]:
         return [{**base, "glider": "", "outcome": "error", "error": message,
                  "wall_time_s": time.perf_counter() - started, "detail": traceback.format_exc(limit=3)[-400:]}]
     rows = []
-    for g in summary["gliders"]:
-        rows.append({**base, "glider": g["id"], "outcome": g["outcome"], "error": "",
-                     "predicted_loss_thesis_m": g["predicted_height_loss_m"],
-                     "predicted_loss_turn_aware_m": g["predicted_height_loss_turn_aware_m"],
-                     "flown_loss_m": g["flown_height_loss_m"],
-                     "cruise_error_thesis_pct": percent_error(g["predicted_cruise_loss_thesis_m"],
-                                                              g["air_relative_cruise_loss_m"]),
-                     "cruise_error_turn_aware_pct": percent_error(g["predicted_cruise_loss_turn_aware_m"],
-                                                                  g["air_relative_cruise_loss_m"]),
-                     "arrival_height_m": g["final_height_m"],
-                     "energy_model": g["energy_model"],
-                     "predicted_arrival_height_m": g["predicted_arrival_height_m"],
-                     "interest_points_reached": len(g["interest_points_reached"]),
-                     "interest_points_passed": len(g["interest_points_passed"]),
-                     "replans": sum(r["glider"] == g["id"] for r in summary["replans"]),
-                     "first_replan_feasible": g["first_replan_feasible"],
-                     "arrival_margin_m": g["final_height_m"] - summary["reserve_m"],
-                     "thermals_visited": len(g["thermals"]), "thermals_found": sum(t["found"] for t in g["thermals"]),
-                     "search_time_s": sum(t["search_time_s"] for t in g["thermals"]),
-                     "interest_points_planned": len(g["interest_points_reached"]) + len(g["interest_points_missed"]),
-                     "cross_track_rms_m": g["cross_track_rms_m"], "cross_track_max_m": g["cross_track_max_m"],
-                     "wall_time_s": g["wall_time_s"], "detail": g["outcome_detail"]})
+    for g in summary.gliders:
+        rows.append({**base, "glider": g.id, "outcome": g.outcome, "error": "",
+                     "predicted_loss_thesis_m": g.predicted_height_loss_m,
+                     "predicted_loss_turn_aware_m": g.predicted_height_loss_turn_aware_m,
+                     "flown_loss_m": g.flown_height_loss_m,
+                     "cruise_error_thesis_pct": percent_error(g.predicted_cruise_loss_thesis_m,
+                                                              g.air_relative_cruise_loss_m),
+                     "cruise_error_turn_aware_pct": percent_error(g.predicted_cruise_loss_turn_aware_m,
+                                                                  g.air_relative_cruise_loss_m),
+                     "arrival_height_m": g.final_height_m,
+                     "energy_model": g.energy_model,
+                     "predicted_arrival_height_m": g.predicted_arrival_height_m,
+                     "interest_points_reached": len(g.interest_points_reached),
+                     "interest_points_passed": len(g.interest_points_passed),
+                     "replans": sum(r["glider"] == g.id for r in summary.replans),
+                     "first_replan_feasible": g.first_replan_feasible,
+                     "arrival_margin_m": g.final_height_m - summary.reserve_m,
+                     "thermals_visited": len(g.thermals), "thermals_found": sum(t.found for t in g.thermals),
+                     "search_time_s": sum(t.search_time_s for t in g.thermals),
+                     "interest_points_planned": len(g.interest_points_reached) + len(g.interest_points_missed),
+                     "cross_track_rms_m": g.cross_track_rms_m, "cross_track_max_m": g.cross_track_max_m,
+                     "wall_time_s": g.wall_time_s, "detail": g.outcome_detail})
     return rows
 
 
@@ -379,7 +379,7 @@ def _clear_earlier_flight(folder: Path) -> None:
             path.unlink()
 
 
-def _fly(task: Task) -> dict:
+def _fly(task: Task) -> RunSummary:
     from soar.mission import run_mission
 
     return run_mission(task.scenario_path, task.folder, task.seed, record=task.record, overwrite=True,

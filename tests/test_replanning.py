@@ -109,11 +109,13 @@ def test_the_recordings_and_the_report_carry_each_plan_version(missing):
     import rerun.chunk
     from mcap.reader import make_reader
 
+    from soar.record.mcap_log import flight_time
+
     _, on, out = missing
     with open(out / "flight.mcap", "rb") as f:
         scenes = [(m.log_time, json.loads(m.data)) for _, _, m in make_reader(f).iter_messages(topics=["/plan"])]
     assert len(scenes) == 1 + len(on["replans"])
-    assert scenes[-1][0] == pytest.approx(on["replans"][-1]["t_s"] * 1e9, abs=1e6)
+    assert flight_time(scenes[-1][0]) == pytest.approx(on["replans"][-1]["t_s"], abs=1e-3)
     assert scenes[-1][1]["entities"][0]["metadata"][0]["value"] == on["replans"][-1]["plan"]
     versions = sum(chunk.num_rows for chunk in rerun.chunk.RrdReader(str(out / "flight.rrd")).store().stream()
                    if chunk.entity_path == "/world/replanned_routes/g1")

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from pymavlink import mavutil, mavwp
 
-from planner.ph.quintic import PHQuintic
+from planner import PHQuintic
 
 MAV = mavutil.mavlink
 NAV_WAYPOINT = MAV.MAV_CMD_NAV_WAYPOINT                 # 16
@@ -219,9 +219,7 @@ def glider_mission(scenario, route, to_geodetic, tolerance_m: float = DEFAULT_TO
     """One glider's mission from its route (``planner.routes.GliderRoute``) and the scenario: waypoint
     altitudes are the plan's predicted heights (``planner.prediction.height_profile``: the plan's own energy
     model), each thermal a loiter up to the height the plan expects on leaving it."""
-    from planner.energy import planned_gain
-    from planner.flight_mechanics import circling_radius
-    from planner.prediction import height_profile
+    from planner import circling_radius, height_profile, planned_gain
 
     glider = scenario.glider(route.id)
     profile_s, profile_h = height_profile(scenario, route)
@@ -247,7 +245,7 @@ def export_missions(document: dict, scenario, out_dir, to_geodetic, tolerance_m:
     """Write ``DIR/<glider>.plan``, ``DIR/<glider>.waypoints`` and the waypoints' names ``DIR/<glider>.names.tsv``
     for every glider of a plan; returns
     ``(glider, route points, plan path, waypoints path)`` for the command to print."""
-    from planner.plans import plan_from_dict
+    from planner import plan_from_dict
 
     out, written = Path(out_dir), []
     for route in plan_from_dict(document).routes.gliders:
