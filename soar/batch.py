@@ -364,6 +364,8 @@ def run_task(task: Task) -> list[dict]:
                      "search_time_s": sum(t.search_time_s for t in g.thermals),
                      "interest_points_planned": len(g.interest_points_reached) + len(g.interest_points_missed),
                      "cross_track_rms_m": g.cross_track_rms_m, "cross_track_max_m": g.cross_track_max_m,
+                     "landing_field": g.landing_field or "", "goal_probability": g.goal_probability,
+                     "separation_losses": g.separation_losses, "min_separation_m": g.min_separation_m,
                      "wall_time_s": g.wall_time_s, "detail": g.outcome_detail})
     return rows
 

@@ -58,6 +58,31 @@ def _stats(rows: list[dict]) -> list[tuple[str, str]]:
     return out
 
 
+def _way(row: dict) -> str:
+    """How a run was flown: its energy model and replanning."""
+    replan = ("replanning, shared map" if row.get("share_thermals") else "replanning alone") if row.get("replan") \
+        else "replanning off"
+    return f"{row.get('energy_model') or '-'}, {replan}"
+
+
+def _risk_picture(rows: list[dict]) -> list[list[str]]:
+    """Per way of flying: gliders, the shares at the goal, at a landing field and landed out, the interest points
+    passed and the goal probability the plans gave (the trade the ``[planner] risk`` setting makes)."""
+    table = []
+    for way in sorted({_way(r) for r in rows if r.get("outcome") not in ("error", "infeasible")}):
+        group = [r for r in rows if _way(r) == way and r.get("outcome") not in ("error", "infeasible")]
+        share = {o: sum(r["outcome"] == o for r in group) / len(group) for o in ("goal", "landed_at_field", "landed_out")}
+        planned = _numbers(group, "goal_probability")
+        table.append([way, str(len(group)), f"{100 * share['goal']:.0f} %", f"{100 * share['landed_at_field']:.0f} %",
+                      f"{100 * share['landed_out']:.0f} %", f"{_numbers(group, 'interest_points_passed').mean():.2f}",
+                      f"{planned.mean():.2f}" if len(planned) else "-"])
+    return table
+
+
+RISK_COLUMNS = ["flown", "gliders", "at goal", "at a field", "landed out", "interest points passed (mean)",
+                "planned goal probability (mean)"]
+
+
 def _worst(rows: list[dict]) -> list[dict]:
     def badness(r):
         if r.get("outcome") != "goal":
@@ -73,6 +98,9 @@ def write_batch_report(rows: list[dict], out: Path, name: str) -> tuple[Path, Pa
     stats, worst = _stats(rows), _worst(rows)
     md = [f"# Batch report: {name}", "", DIFFERENCE_SIGN, "", "| quantity | value |", "|---|---|"]
     md += [f"| {k} | {v} |" for k, v in stats]
+    risk = _risk_picture(rows)
+    md += ["", "## Risk picture", "", "| " + " | ".join(RISK_COLUMNS) + " |", "|" + "---|" * len(RISK_COLUMNS)]
+    md += ["| " + " | ".join(cells) + " |" for cells in risk]
     md += ["", "![distributions](batch-report.png)", "", "## Worst runs", "",
            "| run | glider | outcome | turn-aware err % | thesis err % | arrival m | detail |", "|---|---|---|---|---|---|---|"]
     md += [f"| [{r['run_id']}]({r['run_id']}/) | {r.get('glider', '')} | {r['outcome']} | "
@@ -92,6 +120,7 @@ def write_batch_report(rows: list[dict], out: Path, name: str) -> tuple[Path, Pa
         f"{html.escape(headline.get('runs with every glider at its goal', '0'))}.</p>",
         f"<p>{html.escape(DIFFERENCE_SIGN)}</p>",
         "<h2>Summary</h2>", page_html.table(["quantity", "value"], cells),
+        "<h2>Risk picture</h2>", page_html.table(RISK_COLUMNS, [[html.escape(c) for c in r] for r in risk]),
         "<h2>Distributions</h2>", page_html.figure("distributions", png, "energy-model errors and arrival heights"),
         "<h2>Worst runs</h2>",
         page_html.table(["run", "glider", "outcome", "turn-aware err %", "thesis err %", "arrival m", "detail"],

@@ -106,3 +106,18 @@ def test_bad_sweep_files_are_named(tmp_path, capsys, edit, field):
     sweep.write_text(text)
     assert main(["batch", str(sweep), "-o", str(tmp_path / "out")]) == 2
     assert field in capsys.readouterr().err
+
+
+def test_the_risk_picture_gives_each_way_of_flying_its_outcomes_and_interest_points():
+    from soar.batch_report import _risk_picture
+
+    def row(outcome, ips, replan, share, p=0.9):
+        return {"run_id": "r", "outcome": outcome, "interest_points_passed": ips, "replan": replan,
+                "share_thermals": share, "energy_model": "physical", "goal_probability": p}
+
+    rows = [row("goal", 2, False, False), row("landed_out", 1, False, False),
+            row("goal", 2, True, True), row("landed_at_field", 0, True, True, 0.5), row("goal", 1, True, True),
+            {"run_id": "x", "outcome": "infeasible", "replan": True, "share_thermals": True}]
+    off, shared = _risk_picture(rows)
+    assert off == ["physical, replanning off", "2", "50 %", "0 %", "50 %", "1.50", "0.90"]
+    assert shared == ["physical, replanning, shared map", "3", "67 %", "33 %", "0 %", "1.00", "0.77"]
