@@ -201,7 +201,7 @@ def _route_xy(route: GliderRoute) -> np.ndarray:
 
 
 def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField, reached: set,
-                versions: list[Plan] = ()) -> bytes:
+                versions: list[Plan] = (), decisions: dict | None = None) -> bytes:
     from soar.pictures import draw_landing_fields, plt
 
     heights = np.concatenate([t["height_m"] for t in tracks.values()])
@@ -236,12 +236,31 @@ def map_picture(scenario: Scenario, plan: Plan, tracks: dict, air: ThermalField,
         ax.scatter(*t.at, marker="D", s=90, facecolors="none", edgecolors="darkorange")
         ax.annotate(t.id, t.at, xytext=(6, -10), textcoords="offset points", fontsize=8)
     draw_landing_fields(ax, scenario)
+    _draw_decisions(ax, tracks, decisions or {}, colours)
     ax.set_aspect("equal")
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("y north [m]")
     ax.legend(fontsize=8, loc="best")
     ax.set_title(f"{scenario.name}: planned routes and flown tracks")
     return png_bytes(fig)
+
+
+DECISION_MARKERS = {"thermal_left": "v", "final_glide": ">", "diverted": "X", "landing": "P", "replanned": "*",
+                    "replan_failed": "d"}
+
+
+def _draw_decisions(ax, tracks: dict, decisions: dict, colours: dict) -> None:
+    """Each glider's decisions where it made them (its track at the decision's time), marked by kind."""
+    for glider, made in decisions.items():
+        track = tracks.get(glider)
+        if track is None or not len(track["t"]):
+            continue
+        for d in made:
+            k = min(int(np.searchsorted(track["t"], d["t_s"])), len(track["t"]) - 1)
+            ax.scatter(track["x"][k], track["y"][k], marker=DECISION_MARKERS.get(d["type"], "o"), s=70,
+                       color=colours.get(glider, "k"), edgecolors="k", zorder=5)
+            ax.annotate(d["type"].replace("_", " "), (track["x"][k], track["y"][k]), xytext=(5, -12),
+                        textcoords="offset points", fontsize=7)
 
 
 def height_picture(scenario: Scenario, route: GliderRoute, track: dict, turn_aware: TurnAwareModel,
@@ -286,6 +305,8 @@ HEIGHT_COLUMNS = [("leg", "leg", "{}"), ("airspeed", "airspeed m/s", "{:.1f}"), 
                   ("time", "flown s", "{:.0f}"), ("pred_loss", "predicted loss m", "{:.1f}"),
                   ("loss", "flown loss m", "{:.1f}"), ("diff", "flown - predicted m", "{:+.1f}"),
                   ("pred_lift", "predicted lift m", "{:.1f}"), ("lift", "lift met m", "{:.1f}")]
+DECISION_COLUMNS = [("t_s", "time s", "{:.1f}"), ("type", "decision", "{}"), ("decision", "what", "{}"),
+                    ("reason", "why", "{}")]
 ARRIVAL_COLUMNS = [("id", "glider", "{}"), ("start", "start m", "{:.1f}"), ("predicted", "predicted arrival m", "{:.1f}"),
                    ("flown", "flown arrival m", "{:.1f}"), ("difference", "flown - predicted m", "{:+.1f}"),
                    ("margin", "above the reserve m", "{:+.1f}"), ("outcome", "outcome", "{}"),
@@ -465,7 +486,8 @@ def _full_report(folder: Path, scenario_path, problems: list[str], tracks: dict 
     if not sections:
         raise ValueError("no glider could be reported in full")
     summary = replace(summary, gliders=gliders)
-    pictures = {"report_map.png": map_picture(scenario, plan, tracks, air, reached, replanned_versions(folder))}
+    pictures = {"report_map.png": map_picture(scenario, plan, tracks, air, reached, replanned_versions(folder),
+                                              {g.id: g.decisions for g in summary.gliders})}
     pictures |= {f"report_height_{s['id']}.png": s["height_png"] for s in sections}
     for name, data in pictures.items():
         _write(folder / _safe_picture(name), data)
@@ -632,6 +654,7 @@ def _markdown(scenario: Scenario, summary: RunSummary, sections: list[dict]) -> 
                     _md_table(s["heights"], HEIGHT_COLUMNS), ""]
         out += ["### Legs (cruise models, air-relative)", "", _md_table(s["legs"], LEG_COLUMNS), "",
                 "### Thermals", "", _md_table(s["thermals"], THERMAL_COLUMNS) if s["thermals"] else "none", "",
+                "### Decisions", "", _md_table(g.decisions, DECISION_COLUMNS) if g.decisions else "none", "",
                 f"### Causes of the difference from the {_reference(s)} (flown - predicted, m of height)", "",
                 "\n".join(f"- {k}: {v:+.1f}" for k, v in s["causes"].items()), ""]
     return "\n".join(out)
@@ -689,6 +712,7 @@ def _html(scenario: Scenario, summary: RunSummary, sections: list[dict], picture
                       _html_table(s["heights"], HEIGHT_COLUMNS)]
         parts += ["<h3>Legs (cruise models, air-relative)</h3>", _html_table(s["legs"], LEG_COLUMNS),
                   "<h3>Thermals</h3>", _html_table(s["thermals"], THERMAL_COLUMNS) if s["thermals"] else "<p>none</p>",
+                  "<h3>Decisions</h3>", _html_table(g.decisions, DECISION_COLUMNS) if g.decisions else "<p>none</p>",
                   f"<h3>Causes of the difference from the {_reference(s)} (flown - predicted, m of height)</h3>",
                   f"<ul>{causes}</ul>"]
     return page_html.page(f"Energy report: {scenario.name}", parts)

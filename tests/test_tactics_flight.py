@@ -98,7 +98,7 @@ def test_with_a_field_in_reach_and_the_only_thermal_missing_the_glider_lands_at_
 
 def test_summary_json_says_where_each_glider_landed_what_it_decided_and_why(tmp_path):
     """`soar fly` of the field case: summary.json gives the outcome, the field, each decision with its time and
-    reason, and the plan's goal probability; the report names the field."""
+    reason, and the plan's goal probability; the report lists the decisions (and marks them on its map)."""
     import json
 
     import tomli_w
@@ -118,7 +118,8 @@ def test_summary_json_says_where_each_glider_landed_what_it_decided_and_why(tmp_
     assert "farm" in diverted["decision"] and diverted["reason"] and diverted["t_s"] > 0
     assert 0.0 < g1["goal_probability"] <= 1.0
     assert g1["separation_losses"] == 0 and g1["min_separation_m"] is None          # it flew alone
-    assert "farm" in (tmp_path / "run" / "report.md").read_text()
+    report = (tmp_path / "run" / "report.md").read_text()
+    assert "### Decisions" in report and "diverted to field farm" in report
 
 
 def test_a_team_flight_reports_each_gliders_closest_teammate(s1_run):
