@@ -21,6 +21,7 @@ RUNS = Path(__file__).resolve().parent.parent / "runs"
 SURVEY = RUNS / "checks" / "survey-100.toml"
 
 
+@pytest.mark.slow
 def test_survey_of_100_waypoints_and_4_gliders_plans_completely(tmp_path):
     out = tmp_path / "plan.json"
     # the straight-line VSP plan leaves g3 144 m short of its PH route (the thesis's bookkeeping plans to the

@@ -28,6 +28,7 @@ def same_objective(plan, reference) -> bool:
     return score == ref_score and math.isclose(cost, ref_cost, rel_tol=1e-6)
 
 
+@pytest.mark.slow
 def test_finds_the_dp_optimum_on_instances_dp_solves():
     found = []
     for (n_v, n_ip, n_t), seed in [(size, seed) for size in SIZES for seed in SEEDS]:

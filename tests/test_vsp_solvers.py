@@ -35,6 +35,7 @@ def check_against_exhaustive(scenario, solvers):
         assert_same_objective(plan, reference)
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios(max_gliders=3, max_waypoints=8))
 def test_blgs_and_dp_match_exhaustive(scenario):
