@@ -15,7 +15,7 @@ measured here: at four states numpy's per-call cost was most of the filter's tim
 us with numpy, 18-30 us written out, side by side on a loaded machine; an update now takes 5.8 us with the
 covariance changed in place, 9.9 us building it anew), and numpy hands ``P @ h`` to BLAS, whose
 kernel OpenBLAS picks by CPU and whose sums differed from a left-to-right sum in 17,137 of 20,000 random 4x4 cases.
-The filter no longer depends on the BLAS kernel (the plan still does: README, Batches).
+The filter no longer depends on the BLAS kernel (the plan still does: docs/batches.md).
 """
 from __future__ import annotations
 

@@ -107,7 +107,7 @@ def test_plan_does_not_depend_on_the_blas_thread_count(tmp_path):
 @pytest.mark.skipif(platform.machine() != "x86_64", reason="OpenBLAS's x86-64 kernel names")
 def test_a_plan_flies_the_same_whatever_blas_kernel_the_cpu_would_pick(tmp_path):
     """OpenBLAS picks its kernels by CPU; forcing older ones (OPENBLAS_CORETYPE) stands in for another CPU family.
-    The plan itself may differ between kernels (README, Batches), but a plan.json must fly the same, bit for bit:
+    The plan itself may differ between kernels (docs/batches.md), but a plan.json must fly the same, bit for bit:
     the flight's own fits (the local frame, the route's power basis) and the EKF do their arithmetic in floats."""
     scenario = ROOT / "runs" / "checks" / "one_thermal.toml"
     plan = tmp_path / "plan.json"

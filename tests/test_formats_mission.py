@@ -73,7 +73,7 @@ def test_a_figure_eight_is_not_cut_short():
 
 
 def test_points_per_tolerance_on_the_demo(plan):
-    """The numbers stated in the README: route points per glider (g1, g2) at each tolerance."""
+    """The numbers stated in docs/telemetry.md: route points per glider (g1, g2) at each tolerance."""
     document, _ = plan
     counts = {tol: [len(sample_route(route_legs(g), tol)) for g in document["epp"]["gliders"]]
               for tol in (1.0, 2.0, 5.0)}

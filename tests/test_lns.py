@@ -19,7 +19,7 @@ pytestmark = pytest.mark.usefixtures("lns_kernel")
 #: (gliders, interest points, thermals) of the dp comparison, 10 to 18 waypoints, thermals in every one
 SIZES = [(2, 6, 4), (3, 7, 4), (2, 9, 5), (3, 9, 4), (2, 11, 5), (3, 10, 4), (2, 12, 6), (2, 13, 5)]
 SEEDS = range(3)
-#: an iteration budget that runs well within 1 s per instance on our 2-core machine (mean 0.2 s; README: Large missions)
+#: an iteration budget that runs well within 1 s per instance on our 2-core machine (mean 0.2 s; docs/large-missions.md)
 ITERATIONS = 5000
 
 

@@ -4,7 +4,7 @@ scene, a map of every glider's ``fix``, plots of height and of the energy error,
 The layout kept in the repository (``foxglove_layout.json``) is a complete layout for a run whose one glider is
 ``g1``, so that it opens as it is; ``write_layout`` clones every part that names ``g1`` once per glider of the
 run (topics, plot series, log tabs, colours), which keeps the file independent of the aircraft and of how many
-gliders fly. Topics are those of ``sim/record/mcap_log.py`` (README, "Telemetry").
+gliders fly. Topics are those of ``soar/record/mcap_log.py`` (docs/telemetry.md).
 """
 from __future__ import annotations
 
