@@ -40,7 +40,8 @@ FIELD_MARGIN_M = 1000.0    # Allen's mass balance is kept over the scenario's bo
 #: Allowed keys of each table. Sections of later stages are added here, in one place.
 SCHEMA: dict[str, set[str]] = {
     "root": {"scenario", "planner", "glider", "interest_point", "thermal", "environment", "actual_thermal",
-             "landing_field", "forecast"},
+             "landing_field", "forecast", "safety"},
+    "safety": {"separation_horizontal_m", "separation_vertical_m"},
     "scenario": {"name", "aircraft", "origin"},
     "origin": {"lat", "lon"},
     "planner": {"glide_ratio", "reserve_m", "bank_limit_deg", "cruise_speed_mps", "energy_model", "ceiling_m",
@@ -137,6 +138,8 @@ LIMITS: dict[str, Limit] = {
                         low_open=False),
     "landing_field.radius_m": Limit(20.0, 1000.0, "m", "a field is a few hundred metres long; an arrival circle "
                                     "under 20 m is finer than the flight's navigation", low_open=False),
+    "safety.separation_horizontal_m": Limit(5.0, 1000.0, "m", "EUROCONTROL's near mid-air collision volume is 150 m"),
+    "safety.separation_vertical_m": Limit(2.0, 300.0, "m", "EUROCONTROL's near mid-air collision volume is 30 m"),
     "forecast.exists_probability": Limit(0.0, 1.0, "", "a probability", low_open=False),
     "forecast.position_sigma_m": Limit(0.0, 2 * COORDINATE_RANGE_M, "m", "within the local frame", low_open=False),
     "forecast.strength_sigma": Limit(0.0, 10.0, "", "a fraction of the forecast strength", low_open=False),
@@ -284,6 +287,8 @@ class Scenario:
     environment: Environment = field(default_factory=Environment)
     actual: ActualAir | None = None                 # None: the air is as forecast
     landing_fields: tuple[LandingField, ...] = ()
+    #: ``[safety]``: the separation volume (horizontal, vertical m) in place of the aircraft's (None: its own)
+    separation_m: tuple[float, float] | None = None
 
     @property
     def actual_air(self) -> ActualAir:
@@ -617,9 +622,20 @@ def parse_scenario(doc: dict, path: str | Path = "<memory>") -> Scenario:
     environment = _environment(path, doc, points)
     scenario = Scenario(head.text("name"), tuple(gliders), tuple(ips), tuple(thermals), settings, aircraft,
                         str(path), _origin(path, head), environment,
-                        _actual_air(path, doc, thermals, environment, seen), tuple(fields))
+                        _actual_air(path, doc, thermals, environment, seen), tuple(fields), _safety(path, doc))
     check_limits(path, doc, scenario)
     return scenario
+
+
+def _safety(path: Path, doc: dict) -> tuple[float, float] | None:
+    """``[safety]``: both separation distances, within their ranges, or neither (the aircraft's own)."""
+    if "safety" not in doc:
+        return None
+    t = Table(path, "safety", doc["safety"], "safety")
+    distances = (t.number("separation_horizontal_m"), t.number("separation_vertical_m"))
+    for key, value in zip(("separation_horizontal_m", "separation_vertical_m"), distances):
+        _within(t, key, value, LIMITS[f"safety.{key}"])
+    return distances
 
 
 # --- physical ranges (LIMITS) -------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ from sim.flight_log import FlightLog, GliderFlight, Recorder
 from sim.geodesy import LocalFrame, scenario_frame
 from sim.jsbsim_io import State
 from sim.modes import Mode
-from sim.params import AircraftParams, load_params
+from sim.params import AircraftParams, SafetyVolume, load_params
 from sim.records import FlightRecord
 from sim.replanning import GliderNow, Observation, Replanner
 from sim.route import Projection
@@ -294,7 +294,8 @@ def fly_plan(scenario: Scenario, plan: Plan, air: ThermalField | None = None, co
         pilots = start_pilots(scenario, plan, air, config, recorders, seed, start_airframe)
         for pilot in pilots:
             pilot.autopilot.team = replanner
-        separation = SeparationMonitor(load_params(scenario.aircraft).safety)
+        volume = load_params(scenario.aircraft).safety
+        separation = SeparationMonitor(SafetyVolume(*scenario.separation_m) if scenario.separation_m else volume)
         _lockstep(pilots, replanner, separation)
         return [_with_separation(p.finish(), separation) for p in pilots]
     finally:

@@ -121,7 +121,7 @@ class CentringGains:
 @dataclass(frozen=True)
 class SafetyVolume:
     """The separation two gliders must keep (``sim.separation``): being inside both distances at once is a loss of
-    separation. A scenario's ``[safety]`` table overrides them."""
+    separation. A scenario's ``[safety]`` table overrides them (``Scenario.separation_m``)."""
 
     separation_horizontal_m: float = parameter("m", 5.0, 1000.0, "horizontal distance: EUROCONTROL's near mid-air "
                                                "collision volume is 150 m (full-size), small UAVs use about 50 m")

@@ -64,3 +64,19 @@ def test_routes_that_cross_at_one_time_lose_separation_and_apart_they_do_not(off
         assert g1.min_separation.distance_m < 15.0 and events[0]["gliders"] == ["g1", "g2"]
     else:
         assert g1.min_separation.distance_m > 400.0
+
+
+def test_a_scenarios_safety_table_sets_the_volume_and_bad_values_are_one_line(tmp_path):
+    from planner import ScenarioError
+
+    doc = crossing(600.0) | {"safety": {"separation_horizontal_m": 700.0, "separation_vertical_m": 30.0}}
+    scenario = parse_scenario(doc)
+    assert scenario.separation_m == (700.0, 30.0)
+    g1, _ = fly_plan(scenario, planner.plan(scenario), ThermalField.actual(scenario), start_airframe=start_point_mass)
+    assert len(g1.separation_losses) == 1            # 600 m apart at the crossing: inside a 700 m volume
+    for bad in ({"separation_horizontal_m": 2.0, "separation_vertical_m": 30.0}, {"separation_vertical_m": 30.0},
+                {"separation_horizontal_m": 50.0, "separation_vertical_m": "high"},
+                {"separation_horizontal_m": 50.0, "separation_vertical_m": 15.0, "lateral_m": 3.0}):
+        with pytest.raises(ScenarioError) as error:
+            parse_scenario(crossing(0.0) | {"safety": bad}, tmp_path / "s.toml")
+        assert "safety" in str(error.value) and "\n" not in str(error.value)
