@@ -486,12 +486,13 @@ def optimise_window(problem: RouteProblem, glider_id: str = "", scale: float | N
 
     Each attempt of ATTEMPTS (more samples, more margin) starts from the least bad route so far (a warm start:
     it is close to certified, so few iterations finish it) and then from the Hermite interpolants (``start``,
-    when given); the first certified route wins, else the least bad. A route that ran away (a leg far longer
-    than its chord and a few turns: SLSQP's local minimum from a start heading away from the leg, seen at 25 km
-    for a 2 km glide, and 2.8 km at a heading 0.01 degrees off) is optimised again from Hermite starts with
-    longer and shorter end tangents, until one is certified and sane; the least bad, then shortest, is kept."""
+    when given); the first certified route wins, else the least bad. A certified route that ran away (a leg far
+    longer than its chord and a few turns: SLSQP's local minimum from a start heading away from the leg, seen at
+    25 km for a 2 km glide, and 2.8 km at a heading 0.01 degrees off) is optimised again from Hermite starts with
+    longer and shorter end tangents, until one is certified and sane; the shortest certified is kept. (An
+    uncertified route is left as it is: it is reported infeasible, and the planner's verdict on it stands.)"""
     route = _optimised_from(problem, glider_id, scale, start)
-    if not _ran_away(problem, route):
+    if _route_badness(route) > 0.0 or not _ran_away(problem, route):
         return route
     scale = _scale(problem) if scale is None else scale
     tries = [route]
@@ -499,7 +500,7 @@ def optimise_window(problem: RouteProblem, glider_id: str = "", scale: float | N
         tries.append(_optimised_from(problem, glider_id, scale, _hermite_start(problem, scale, stretch)))
         if _route_badness(tries[-1]) == 0.0 and not _ran_away(problem, tries[-1]):
             break
-    best = min(tries, key=lambda r: (_route_badness(r), r.arc_length_m))
+    best = min(tries, key=lambda r: (_route_badness(r), r.arc_length_m))     # the first is certified
     return replace(best, iterations=sum(r.iterations for r in tries))
 
 

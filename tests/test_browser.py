@@ -40,4 +40,5 @@ def test_flight_report_in_chromium(flight):
 def test_batch_report_in_chromium(batch):
     result = open_page(batch / "batch-report.html", batch / "batch-report-screenshot.png")
     check_page(result, images=1, tables=2)
-    assert result.order == ["Summary", "table", "Distributions", "img:distributions", "Worst runs", "table"]
+    assert result.order == ["Summary", "table", "Risk picture", "table", "Distributions", "img:distributions", "Worst runs",
+                            "table"]

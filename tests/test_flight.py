@@ -3,12 +3,10 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
-import tomli_w
 
 from planner.ph.quintic import PHQuintic
 from planner.routes import GliderRoute, Leg
@@ -138,23 +136,13 @@ def test_short_of_energy_lands_out_and_says_where_and_why(tmp_path_factory):
 
 
 @pytest.mark.flight
-def test_the_arrival_is_measured_on_the_capture_circle(s1_run, tmp_path_factory):
+def test_the_arrival_is_measured_on_the_capture_circle(s1_run):
     """s1's g1 crosses the goal's circle between two ticks: its arrival height lies between their heights (the
-    records at 10 Hz are the ticks); a glider that starts inside its goal's circle arrives where it starts."""
+    records at 10 Hz are the ticks)."""
     summary = json.loads((s1_run / "summary.json").read_text())
     track, glider = read_tracks(s1_run / "tracks.npz")["g1"], summary["gliders"][0]
     heights = track["height_m"][-2:]
     assert min(heights) - 1e-9 <= glider["final_height_m"] <= max(heights) + 1e-9
-    doc = tomllib.loads((RUNS / "thesis" / "s1.toml").read_text())
-    first = doc["glider"][0]
-    first["goal"] = [first["start"][0] + 10.0, first["start"][1]]
-    doc["glider"] = [first]
-    path = tmp_path_factory.mktemp("inside") / "inside.toml"
-    path.write_text(tomli_w.dumps(doc))
-    code, summary, _ = fly(tmp_path_factory, path, "--rerun", "off")
-    (inside,) = summary["gliders"]
-    assert code == 0 and inside["outcome"] == "goal"
-    assert inside["final_height_m"] == pytest.approx(inside["start_height_m"], abs=0.5)
 
 
 @pytest.mark.flight

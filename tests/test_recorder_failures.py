@@ -63,7 +63,7 @@ def test_an_unreachable_viewer_is_a_warning_at_the_start_and_the_demo_completes(
     assert wall_s < 30.0, (wall_s, lines)
     warnings = [(t, line) for t, line in lines if line.startswith("warning:")]
     assert len(warnings) == 1 and len(lines) == 1, lines
-    assert warnings[0][0] < 5.0 + 3.0, warnings          # after the ~3 s interpreter and planner start
+    assert warnings[0][0] < 15.0, warnings    # at the start: after the interpreter and the planner (3-9 s on 2 busy cores)
     assert "no live Rerun viewer" in warnings[0][1] and "flight.rrd" in warnings[0][1]
     assert_every_other_file_written(out)
 

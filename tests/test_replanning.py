@@ -1,5 +1,7 @@
-"""Replanning in flight and the shared thermal map (issue 14): the two scripted cases flown in real JSBSim with
-replanning on and off, sharing on and off, and what the run folder says of the replans."""
+"""Replanning in flight and the shared thermal map, end to end in real JSBSim: the scripted cases flown with
+replanning on and off, sharing on and off, and what the run folder says of the replans. The cases are built here;
+their decisions (the landing of a glider no plan brings home, the search floor) are tested on the point mass in
+test_decisions."""
 from __future__ import annotations
 
 import json
@@ -137,39 +139,6 @@ def test_lift_met_by_one_glider_brings_another_home_only_when_shared(tmp_path):
     assert any(t["id"].startswith("lift-g1") and t["found"] for t in g2["thermals"])
     assert g2["outcome"] == "goal"
     assert any("report from g1" in r["trigger"] for r in shared["replans"])
-
-
-@pytest.mark.flight
-@pytest.mark.parametrize("goal_m", [4000.0, 7000.0])
-def test_a_glider_no_plan_brings_home_is_told_so_and_sent_to_its_best_landing(tmp_path, goal_m):
-    off, _ = fly(tmp_path, case_no_way_home(goal_m), "off", "--replan", "off")
-    on, _ = fly(tmp_path, case_no_way_home(goal_m), "on")
-    assert glider(off, "g1")["outcome"] == "landed_out" and glider(off, "g1")["landing"] is None
-    g1 = glider(on, "g1")
-    assert g1["first_replan_feasible"] is False
-    if goal_m == 4000.0:        # straight home, without ip1, it arrives below the reserve but above the ground
-        assert g1["landing"] == "the goal, below the reserve"
-        assert [(r["landing"], r["after"]) for r in on["replans"]] == [(g1["landing"], ["goal"])]
-        assert "t1 left not_found" in on["replans"][0]["trigger"]
-        assert g1["outcome"] == "goal" and g1["final_height_m"] < 40.0
-    else:                       # nothing reaches the goal: it flies on along its plan, ip1 with it, and lands
-        assert g1["landing"] == "along its plan, short of the goal" and on["replans"] == []
-        assert g1["outcome"] == "landed_out" and g1["interest_points_passed"] == ["ip1"]
-        assert g1["final_distance_to_goal_m"] < glider(off, "g1")["final_distance_to_goal_m"]
-
-
-@pytest.mark.flight
-def test_with_replanning_a_search_stops_where_the_way_on_needs_its_height(tmp_path):
-    """5500 m to go from 230 m: searching for the missing t1 to the end (as without replanning) leaves too little
-    to glide home; stopping at the floor (the reserve plus the glide to the goal) leaves enough below the reserve."""
-    off, _ = fly(tmp_path, case_no_way_home(5500.0), "off", "--replan", "off")
-    on, _ = fly(tmp_path, case_no_way_home(5500.0), "on")
-    (searched,) = glider(off, "g1")["thermals"]
-    (stopped,) = glider(on, "g1")["thermals"]
-    assert searched["left_because"] == stopped["left_because"] == "not_found"
-    assert searched["search_time_s"] > 100.0 and stopped["search_time_s"] < searched["search_time_s"] / 2
-    assert glider(off, "g1")["outcome"] == "landed_out"
-    assert glider(on, "g1")["outcome"] == "goal" and glider(on, "g1")["landing"] == "the goal, below the reserve"
 
 
 def test_the_thermal_map_drops_duds_moves_found_thermals_and_forgets_old_observations():
