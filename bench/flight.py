@@ -1,5 +1,5 @@
 """Flight benchmark: the harness's steps per second (autopilot, thermal field, MCAP and Rerun recorders) against
-bare JSBSim stepping the same aircraft, their ratio (issue 17's target: >= 0.5), and where a harness step's time
+bare JSBSim stepping the same aircraft, their ratio (the target was >= 0.5), and where a harness step's time
 goes, measured in one run:
 
     python bench/flight.py [SCENARIO] [--navigation-hz HZ]      (default runs/thesis/s1.toml, the flight's own rate)

@@ -85,7 +85,7 @@ def test_failing_runs_become_error_rows(tmp_path):
     sweep.write_text(SMOKE.read_text().replace("samples = 4", "samples = 2").replace(
         "start_height_offset_m = { normal = [0.0, 5.0] }", "start_height_offset_m = { normal = [-500.0, 0.0] }")
         .replace('base = "../checks/one_thermal.toml"', f'base = "{SMOKE.parent.parent / "checks" / "one_thermal.toml"}"'))
-    # issue 18: a batch with failed runs exits 5 (it exited 0, which the issue reports as a bug)
+    # a batch with failed runs exits 5 (not 0: a failure is not a success)
     assert main(["batch", str(sweep), "-o", str(tmp_path / "out"), "--workers", "1", "--record", "none"]) == 5
     rows = read_results(results_path(tmp_path / "out"))
     assert len(rows) == 2 and all(r["outcome"] == "error" for r in rows)

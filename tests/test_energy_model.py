@@ -181,7 +181,7 @@ def flights(tmp_path_factory):
 @pytest.mark.flight
 @pytest.mark.parametrize("case", ["still", "windy"])
 def test_predicted_arrival_heights_hold_in_the_flight(flights, case):
-    """Within the issue's bounds: 5 m in still air, 10 m in wind (its bound for nine gliders in ten). The plan's
+    """Within the stated bounds: 5 m in still air, 10 m in wind (its bound for nine gliders in ten). The plan's
     gain is the climb at a pass of the next leg's course, where the flight leaves it, so the climb ends within a
     few metres of it (a sixth of a circle's climb is ~2.5 m here)."""
     bound = 5.0 if case == "still" else 10.0

@@ -99,6 +99,7 @@ def test_scenario_2_first_leg_loops_because_of_the_bound(tmp_path):
     assert first["arc_length_m"] > 3 * first["straight_line_m"]
 
 
+@pytest.mark.slow
 def test_route_that_cannot_meet_the_bound_is_reported_not_hidden():
     # the interest point sits half a metre beside the start, deep inside the 25 m turning circle
     problem = RouteProblem(("g", "ip", "goal"), (0j, 0.5j, 300 + 0.5j), (True,), compass_to_complex(90.0), None,
@@ -113,6 +114,7 @@ def test_route_that_cannot_meet_the_bound_is_reported_not_hidden():
     assert not route.feasible
 
 
+@pytest.mark.slow
 def test_infeasible_route_exits_3_and_still_writes_the_plan(tmp_path, capsys):
     # a 1 degree bank limit makes the minimum turn radius 840 m: scenario 3's weaving cannot be flown
     text = (THESIS / "s3.toml").read_text().replace("bank_limit_deg = 30.0", "bank_limit_deg = 1.0")

@@ -1,4 +1,4 @@
-"""The fast forms of the flight step's parts (issue 17) against the models they stand for."""
+"""The fast forms of the flight step's parts against the models they stand for."""
 from __future__ import annotations
 
 import shutil

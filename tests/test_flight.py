@@ -69,7 +69,7 @@ def test_thermals_are_climbed_and_left(thesis_flight):
 
 #: the reference flights of s1-s3: (final height m, cross-track RMS m, largest airspeed error m/s) per glider, taken
 #: when JSBSim took over the guidance law and the navigation went to 10 Hz ticks, the arrival measured on the
-#: capture circle (issue 17). These tolerances (a few cm, a few mm/s: floating-point noise grown over a flight, and
+#: capture circle. These tolerances (a few cm, a few mm/s: floating-point noise grown over a flight, and
 #: no more) are what any change meant to leave the flight alone is held to; a change meant to alter the flight
 #: takes the numbers again and says why.
 REFERENCE_FLIGHT = {
@@ -82,11 +82,11 @@ REFERENCE_FLIGHT = {
 }
 HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS = 0.05, 0.01, 0.005
 
-#: the same flights before issue 17 (b364ba1: the inner loops and the guidance law in Python, the loops before every
-#: 120 Hz step, guidance at 60 Hz, the field set at every step), and how far issue 17 may take them: measured, at
+#: the same flights with the inner loops and the guidance law in Python (the loops before every 120 Hz step,
+#: guidance at 60 Hz, the field set at every step), and how far moving them into JSBSim may take them: measured, at
 #: goal within 0.38 m, cross-track RMS within 0.03 m, the largest airspeed error within 0.047 m/s (s1's g2: 0.38
 #: where it was 0.43).
-BEFORE_ISSUE_17 = {
+IN_PYTHON = {
     "s1": {"g1": (137.92941632137237, 0.4228157912208088, 0.21766353552539464),
            "g2": (134.696797372376, 0.43542158522037994, 0.4287951120256004)},
     "s2": {"g1": (140.17059987313516, 0.5049952128476211, 0.4325705987543067),
@@ -94,12 +94,12 @@ BEFORE_ISSUE_17 = {
     "s3": {"g1": (160.325930267823, 0.3349797998961813, 0.21522783742609874),
            "g2": (123.37891407318092, 0.4047117704802422, 0.218435401081571)},
 }
-ISSUE_17_TOLERANCES = (1.0, 0.1, 0.05)
+IN_PYTHON_TOLERANCES = (1.0, 0.1, 0.05)
 
 
 @pytest.mark.parametrize("reference, tolerances", [
     (REFERENCE_FLIGHT, (HEIGHT_TOLERANCE_M, CROSS_TRACK_TOLERANCE_M, AIRSPEED_TOLERANCE_MPS)),
-    (BEFORE_ISSUE_17, ISSUE_17_TOLERANCES)], ids=["today", "before-issue-17"])
+    (IN_PYTHON, IN_PYTHON_TOLERANCES)], ids=["today", "guidance-in-python"])
 @pytest.mark.flight
 def test_the_flight_is_the_references_within_the_stated_tolerances(thesis_flight, reference, tolerances):
     _, summary, _ = thesis_flight

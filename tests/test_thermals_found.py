@@ -1,4 +1,4 @@
-"""Thermals as the glider finds them (issue 13): forecast against actual air, seeded sensors, the centring EKF,
+"""Thermals as the glider finds them: forecast against actual air, seeded sensors, the centring EKF,
 the search for a missing thermal, and what the summary, the recordings and the report say of it. The flights are
 real JSBSim flights; the EKF also meets synthetic readings with a known answer."""
 from __future__ import annotations
