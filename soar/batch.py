@@ -200,13 +200,21 @@ def draw(vary: dict, rng: np.random.Generator) -> dict:
     return values
 
 
+def scenario_name(run_id: str) -> str:
+    """A run's scenario name: its id, or, when that is longer than a name may be (64 characters), its first 55
+    and a digest of the whole (so that two long ids never share a name)."""
+    if len(run_id) <= 64:
+        return run_id
+    return f"{run_id[:55]}-{hashlib.sha256(run_id.encode()).hexdigest()[:8]}"
+
+
 def derive(base: dict, values: dict, rng: np.random.Generator, aircraft: str | None, name: str,
            energy_model: str | None = None, vary: dict | None = None) -> dict:
     """A copy of the base scenario document with the drawn variations applied, and, where ``vary`` (the sweep's
     distributions) varies the actual air, the ``[forecast]`` uncertainty those distributions give."""
     doc = {k: (dict(v) if isinstance(v, dict) else [dict(x) for x in v] if isinstance(v, list) else v)
            for k, v in base.items()}
-    doc["scenario"] = dict(doc.get("scenario", {}), name=name)
+    doc["scenario"] = dict(doc.get("scenario", {}), name=scenario_name(name))
     if aircraft:
         doc["scenario"]["aircraft"] = aircraft
     if energy_model:

@@ -121,3 +121,14 @@ def test_the_risk_picture_gives_each_way_of_flying_its_outcomes_and_interest_poi
     off, shared = _risk_picture(rows)
     assert off == ["physical, replanning off", "2", "50 %", "0 %", "50 %", "1.50", "0.90"]
     assert shared == ["physical, replanning, shared map", "3", "67 %", "33 %", "0 %", "1.00", "0.77"]
+
+
+def test_a_run_id_too_long_for_a_name_gives_a_short_distinct_scenario_name():
+    from planner import NAME_PATTERN
+    from soar.batch import scenario_name
+
+    long = "forecast-errors-fields-s1-coopsoar-uav-physical-noreplan-s000-seed1"
+    other = long.replace("s000", "s001")
+    assert scenario_name("short-id") == "short-id"
+    assert len(scenario_name(long)) == 64 and NAME_PATTERN.fullmatch(scenario_name(long))
+    assert scenario_name(long) != scenario_name(other)
