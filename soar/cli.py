@@ -14,19 +14,23 @@ the traceback with COOPSOAR_DEBUG=1), 130 Ctrl-C,
 """
 from __future__ import annotations
 
-import argparse
-import math
-import os
-import signal
-import sys
-import threading
-from pathlib import Path
+import time
 
-import planner
-from planner import InfeasibleScenario, PolarError, ScenarioError, route_problems, summary_lines, write_plan
-from planner.vsp import SOLVERS, ProblemTooLarge, lns_options
-from sim.params import AircraftError, check_flyable
-from soar.formats.cup import load_scenario, scenario_digest
+STARTED = time.perf_counter()         # before the imports below (numpy, scipy, the planner): they count too
+
+import argparse  # noqa: E402
+import math  # noqa: E402
+import os  # noqa: E402
+import signal  # noqa: E402
+import sys  # noqa: E402
+import threading  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import planner  # noqa: E402
+from planner import InfeasibleScenario, PolarError, ScenarioError, route_problems, summary_lines, write_plan  # noqa: E402
+from planner.vsp import SOLVERS, ProblemTooLarge, lns_options  # noqa: E402
+from sim.params import AircraftError, check_flyable  # noqa: E402
+from soar.formats.cup import load_scenario, scenario_digest  # noqa: E402
 
 EXIT_DAMAGED = 1
 EXIT_BAD_INPUT = 2
@@ -39,13 +43,22 @@ REFUSED = (ScenarioError, AircraftError, PolarError, ProblemTooLarge, Infeasible
 
 
 def _plan(args: argparse.Namespace) -> int:
+    stages = [("start-up and imports", time.perf_counter() - STARTED)]
+    started = time.perf_counter()
     scenario = load_scenario(args.scenario)
     check_flyable(scenario.aircraft)            # what soar fly would reject, soar plan rejects too
+    stages.append(("reading and checking the scenario", time.perf_counter() - started))
+    started = time.perf_counter()
     with lns_options(time_limit=args.time_limit, seed=args.seed, iterations=args.iterations):
         result = planner.plan(scenario, args.solver, args.vsp_only)
+    stages += _planning_stages(result, time.perf_counter() - started)
+    started = time.perf_counter()
     out = Path(args.output) if args.output else Path("out") / scenario.name / "plan.json"
     write_plan(result, out, scenario_digest(args.scenario))
+    stages.append(("writing plan.json", time.perf_counter() - started))
     print("\n".join(summary_lines(result) + _large_mission_lines(result)))
+    print("stages: " + ", ".join(f"{what} {seconds:.2f} s" for what, seconds in stages)
+          + f"; {time.perf_counter() - STARTED:.2f} s in all")
     print(f"wrote {out}")
     if args.png:
         from soar.pictures import draw_plan  # matplotlib only when a picture is asked for
@@ -55,6 +68,15 @@ def _plan(args: argparse.Namespace) -> int:
     for line in problems:
         print(f"route infeasible: {line}", file=sys.stderr)
     return EXIT_INFEASIBLE if problems else 0
+
+
+def _planning_stages(plan, seconds: float) -> list[tuple[str, float]]:
+    """Planning's wall time in parts: VSP's search, EPP's paths, and the rest (the costs, the energy model's rounds
+    of planning again, the risk assessment), which is planning's time less the two."""
+    vsp = float(plan.visits.stats.get("time_s", 0.0))
+    epp = float(plan.routes.time_s) if plan.routes is not None else 0.0
+    return [("VSP search", vsp), ("EPP paths", epp), ("the rest of planning (costs, rounds, risk)",
+                                                        max(seconds - vsp - epp, 0.0))]
 
 
 def _large_mission_lines(plan) -> list[str]:

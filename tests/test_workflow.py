@@ -227,3 +227,25 @@ def test_the_installed_wheel_writes_the_examples_from_an_empty_folder(tmp_path):
     assert run.returncode == 0, run.stderr
     for rel in ("sweeps/ci-smoke.toml", "checks/one_thermal.toml"):
         assert (empty / rel).read_bytes() == (RUNS / rel).read_bytes()
+
+
+def test_soar_plan_times_every_stage_and_the_stages_add_up_to_its_time(tmp_path):
+    """The stages printed (start-up, reading, VSP, EPP, the rest of planning, writing) add up to the total printed,
+    and the total to the command's own wall time within 10 % (the interpreter's start before soar's first line
+    is the rest)."""
+    import re
+    import subprocess
+    import sys
+    import time
+
+    started = time.perf_counter()
+    run = subprocess.run([sys.executable, "-m", "soar", "plan", str(ROOT / "runs" / "demo.toml"), "-o",
+                          str(tmp_path / "plan.json")], capture_output=True, text=True, timeout=300)
+    wall = time.perf_counter() - started
+    assert run.returncode == 0, run.stderr
+    (line,) = [x for x in run.stdout.splitlines() if x.startswith("stages: ")]
+    parts = [float(s) for s in re.findall(r" (\d+\.\d+) s[,;]", line)]
+    total = float(re.search(r"; (\d+\.\d+) s in all", line).group(1))
+    assert len(parts) == 6 and "VSP search" in line and "EPP paths" in line
+    assert sum(parts) == pytest.approx(total, abs=0.02 * len(parts))
+    assert total <= wall and total >= 0.9 * wall - 0.5
