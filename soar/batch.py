@@ -16,7 +16,6 @@ the batch (PR_SET_PDEATHSIG), and Ctrl-C or SIGTERM ends them.
 """
 from __future__ import annotations
 
-import fcntl
 import functools
 import hashlib
 import json
@@ -37,6 +36,7 @@ import numpy as np
 from planner import ENERGY_MODELS, NAME_PATTERN, NAME_RULE, THERMAL_DEFAULTS, InfeasibleScenario, ScenarioError, Table
 from sim.params import AircraftError, aircraft_dir, check_flyable
 from soar.formats.cup import load_scenario, resolve_names
+from soar.locks import locked
 from soar.summary import RunSummary, percent_error
 
 SWEEP_KEYS = {"name", "base", "scenarios", "samples", "seed", "aircraft", "energy_model", "replan", "share_thermals"}
@@ -529,7 +529,7 @@ def run_batch(sweep_path: str | Path, out: str | Path, workers: int = 1, schedul
     sweep = load_sweep(sweep_path)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    with _locked(out):
+    with locked(out, LOCK, "soar batch"):
         path = results_path(out)
         earlier = _earlier_batch(out, sweep["name"], path, overwrite)
         all_tasks = tasks(sweep, out, record)
@@ -599,17 +599,6 @@ def _say(count: int, what: str) -> None:
 
 
 # --- the output folder -----------------------------------------------------------------------------------
-def _locked(out: Path):
-    """The folder's lock file, open and holding an exclusive flock (released on close, and by the kernel when the
-    batch is killed); ScenarioError when another batch holds it."""
-    lock = open(out / LOCK, "a+")
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        lock.close()
-        raise ScenarioError(out, "output", str(out), "is in use by another soar batch (wait for it to finish, or "
-                            "give another -o folder)") from None
-    return lock
 
 
 def _earlier_batch(out: Path, name: str, path: Path, overwrite: bool) -> dict:

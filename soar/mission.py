@@ -14,6 +14,7 @@ from sim.params import check_flyable
 from sim.replanning import Replanner
 from soar.formats.cup import load_scenario, resolved_scenario_text, scenario_digest
 from soar.formats.hooks import LAYOUT_NAME, write_flight_files
+from soar.locks import locked
 from soar.record import close_all, open_recorders, recorder_failures
 from soar.summary import RunSummary, mission_summary, write_summary
 from soar.tracks import write_tracks
@@ -118,7 +119,7 @@ class RunFolder:
         if folder.exists() and not folder.is_dir():
             raise ScenarioError(folder, "output", str(folder), "is a file, not a folder")
         folder.mkdir(parents=True, exist_ok=True)
-        self._lock = _locked(folder)
+        self._lock = locked(folder, LOCK, "soar run")
         try:
             self.old = {name for name in earlier_run(folder) if (folder / name).resolve() not in self.keep}
             self._refuse_unless_free()
@@ -189,20 +190,6 @@ class RunFolder:
         for folder in sorted({(self.folder / n).parent for n in self.old}, reverse=True):
             with contextlib.suppress(OSError):
                 folder.rmdir()                              # plans/, igc/ when nothing is left in them
-
-
-def _locked(folder: Path):
-    """An open lock file of ``folder`` holding an exclusive flock, or ScenarioError when another run holds it."""
-    import fcntl
-
-    lock = open(folder / LOCK, "a+")
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        lock.close()
-        raise ScenarioError(folder, "output", str(folder), "is being written by another soar run (wait for it, or "
-                            "choose another -o folder)") from None
-    return lock
 
 
 def run_mission(scenario_path: str | Path, folder: str | Path, seed: int = 0, plan_path: str | Path | None = None,

@@ -175,7 +175,7 @@ def test_a_second_batch_on_a_folder_in_use_is_refused(tmp_path, capsys):
         assert first.poll() is None and time.monotonic() < deadline
         time.sleep(0.05)
     assert batch(sweep, out) == 2
-    assert "in use by another soar batch" in error_line(capsys)
+    assert "is being written by another soar batch" in error_line(capsys)
     assert first.wait(timeout=120) == 0, first.stderr.read()
     rows = read_results(results_path(out))
     assert [r["outcome"] for r in rows] == ["goal"]
