@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT))
 import tomli_w  # noqa: E402
 
 from planner import ScenarioError  # noqa: E402
-from soar.batch import Task, load_sweep, run_task, tasks  # noqa: E402
+from soar.batch import Task, load_sweep, run_task, scenario_name, tasks  # noqa: E402
 
 SWEEP = ROOT / "runs" / "sweeps" / "forecast-errors.toml"
 #: (name, run-id label, replan, share_thermals) of the ways flown on the forecast; the hindsight way is derived
@@ -89,7 +89,7 @@ def hindsight_task(task: Task, out: Path) -> Task:
     path = folder / "scenario.toml"
     derived = Path(task.scenario_path)
     doc = hindsight_document(tomllib.loads(derived.read_text(encoding="utf-8")), derived)
-    doc["scenario"]["name"] = run_id
+    doc["scenario"]["name"] = scenario_name(run_id)
     path.write_text(tomli_w.dumps(doc), encoding="utf-8")
     return replace(task, run_id=run_id, scenario_path=str(path), folder=str(folder), key="")
 

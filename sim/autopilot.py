@@ -49,6 +49,7 @@ class Autopilot:
         self.scenario, self.glider, self.params, self.sensors = scenario, glider, params, sensors
         self.tactics, self.tick_s, self.events = tactics, tick_s, events
         self.landing: SafeLanding | None = None               # the field it is landing at (mode LAND)
+        self.on_its_own = False                               # the replanner has left it to its own tactics
         self._next_tactics_t = TACTICS_EVERY_S
         self.rejoin_tolerance_m = rejoin_tolerance_m
         self.team = None                                       # set by the flight when the team replans
@@ -148,8 +149,12 @@ class Autopilot:
     # --- landing out -------------------------------------------------------------------------------------
     def _consider_landing_out(self, reading: Reading) -> None:
         """Once a second on the route: when neither the goal nor a thermal ahead is in reach, land at the best
-        field in reach (``Tactics.outlanding``)."""
-        if reading.t < self._next_tactics_t or not self.tactics.fields:
+        field in reach (``Tactics.outlanding``). In a team that replans, the replanner decides first (it knows the
+        thermals the team has found, and sends a glider no plan brings home to a field itself): the glider decides
+        alone once the replanner has left it to fly on along its plan (``on_its_own``)."""
+        if reading.t < self._next_tactics_t or not self.tactics.fields or self.mode is Mode.THERMAL:
+            return
+        if self.team is not None and not self.on_its_own:
             return
         self._next_tactics_t = reading.t + TACTICS_EVERY_S
         ahead = {leg.end_id for leg in self.legs[self.leg:]}
@@ -177,8 +182,10 @@ class Autopilot:
         return PathAhead(tangent, curvature, cross, 0j, self.bank_limit), airspeed
 
     def nearest_field_in_reach(self) -> SafeLanding | None:
-        """The field in reach above the ground with the most height to spare (None: none), for the replanner's
-        landing when no plan brings the glider home."""
+        """The field in reach above the ground with the most height to spare (None: none, or the glider is not on
+        its route: circling, or landing already), for the replanner's landing when no plan brings it home."""
+        if self.mode not in (Mode.CRUISE, Mode.REJOIN):
+            return None
         r, tactics = self.reading, self.tactics
         reaches = [tactics.reach(f, r.position, r.height_m, r.wind) for f in tactics.fields]
         reachable = [x for x in reaches if x.margin_m + tactics.reserve_m >= 0.0]

@@ -175,11 +175,14 @@ class Pilot:
         return self.tactics.goal_in_reach(r.position, r.height_m, r.wind, with_reserve=False)
 
     def land_at_field(self, reason: str) -> str | None:
-        """Divert to the field in reach with the most height to spare; its id (None: none in reach)."""
+        """Divert to the field in reach with the most height to spare; its id (None: none in reach, and the
+        glider flies on by its own tactics, which may still find one)."""
         field = self.autopilot.nearest_field_in_reach()
-        if field is not None:
-            self.autopilot.land_at(field, self.autopilot.reading, reason)
-        return field.id if field is not None else None
+        if field is None:
+            self.autopilot.on_its_own = True
+            return None
+        self.autopilot.land_at(field, self.autopilot.reading, reason)
+        return field.id
 
     def follow(self, route: GliderRoute, known: Scenario, version: int, t: float) -> None:
         """Switch to a new route, which starts where the glider is, on its course (replan ``version``, at ``t``)."""
