@@ -229,15 +229,17 @@ def rerun_mode(text: str) -> tuple[str, tuple]:
 
 
 def rerun_address(text: str) -> str:
+    """The viewer's URL for ``--rerun connect`` (HOST:PORT becomes rerun+http://HOST:PORT/proxy); a value that is
+    not one, however malformed (an unclosed IPv6 bracket, no port), is a one-line usage error."""
     from urllib.parse import urlsplit
 
     url = text if "://" in text else f"rerun+http://{text}/proxy"
     try:
         parts = urlsplit(url)
-        port = parts.port
+        scheme, host, port = parts.scheme, parts.hostname, parts.port
     except ValueError:
-        port = None
-    if parts.scheme not in ("rerun", "rerun+http", "rerun+https") or not parts.hostname or port is None:
+        scheme = host = port = None
+    if scheme not in ("rerun", "rerun+http", "rerun+https") or not host or port is None:
         raise argparse.ArgumentTypeError(f"connect {text!r}: give the viewer's HOST:PORT (e.g. 127.0.0.1:9876) or "
                                          "its URL rerun+http://HOST:PORT/proxy")
     return url
