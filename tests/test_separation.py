@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+import tomli_w
 
 import planner
 from planner import ThermalField
@@ -80,3 +81,26 @@ def test_a_scenarios_safety_table_sets_the_volume_and_bad_values_are_one_line(tm
         with pytest.raises(ScenarioError) as error:
             parse_scenario(crossing(0.0) | {"safety": bad}, tmp_path / "s.toml")
         assert "safety" in str(error.value) and "\n" not in str(error.value)
+
+
+def test_the_mcap_has_each_loss_of_separation_on_its_own_topic(tmp_path):
+    """The crossing flown with the MCAP recorder: /separation holds the loss once, with both gliders, read back
+    with the mcap reader; each glider's event log names it too."""
+    import json
+
+    from mcap.reader import make_reader
+
+    from soar.record.mcap_log import McapRecorder
+
+    path = tmp_path / "crossing.toml"
+    path.write_text(tomli_w.dumps(crossing(0.0)))
+    scenario = parse_scenario(crossing(0.0), path)
+    plan, air = planner.plan(scenario), ThermalField.actual(scenario)
+    recorder = McapRecorder(tmp_path / "flight.mcap", scenario, plan, 0, path, air)
+    fly_plan(scenario, plan, air, recorders=(recorder,), start_airframe=start_point_mass)
+    with open(tmp_path / "flight.mcap", "rb") as f:
+        messages = [(c.topic, json.loads(m.data)) for _, c, m in make_reader(f).iter_messages()]
+    (loss,) = [m for topic, m in messages if topic == "/separation"]
+    assert loss["gliders"] == ["g1", "g2"] and loss["horizontal_m"] < 50.0 and loss["vertical_m"] < 15.0
+    logged = [m for topic, m in messages if topic.endswith("/events") and "separation_loss" in m["message"]]
+    assert len(logged) == 2 and all(m["level"] == 4 for m in logged)

@@ -47,7 +47,7 @@ RECORD_TOPICS = (("state", "coopsoar.GliderState"), ("energy", "coopsoar.Energy"
                  ("tf", "foxglove.FrameTransform"), ("fix", "foxglove.LocationFix"))
 MODE_NAMES = {mode.value: mode.name.lower() for mode in Mode}
 NO_COVARIANCE = [0.0] * 9
-LOG_LEVEL = {"landed_out": 4, "diverged": 5, "timeout": 4, "interest_point_missed": 3}
+LOG_LEVEL = {"landed_out": 4, "diverged": 5, "timeout": 4, "interest_point_missed": 3, "separation_loss": 4}
 EPOCH_NS = (int(datetime.datetime.combine(DEFAULT_DATE, datetime.time(), tzinfo=datetime.timezone.utc).timestamp())
             + int(DEFAULT_START_TIME_S)) * 1_000_000_000          # the flight's t = 0, as in the IGC files
 FOREVER = {"sec": 0, "nsec": 0}                                   # a scene entity's lifetime: never expires
@@ -270,6 +270,10 @@ class McapRecorder:
         self._write(f"/glider/{glider}/events", "foxglove.Log", event["t"], {
             "timestamp": stamp(event["t"]), "level": LOG_LEVEL.get(event["type"], 2), "name": glider,
             "message": f"{event['type']}: {text}", "file": "", "line": 0})
+        if event["type"] == "separation_loss" and glider == event["gliders"][0]:    # each loss once, on its topic
+            self._write("/separation", "coopsoar.SeparationLoss", event["t"], {
+                "timestamp": stamp(event["t"]), "gliders": event["gliders"], "distance_m": event["distance_m"],
+                "horizontal_m": event["horizontal_m"], "vertical_m": event["vertical_m"], "modes": event["modes"]})
 
     def close(self) -> None:
         """Write the summary and footer (Ctrl-C and SIGTERM held back meanwhile) and close the file."""

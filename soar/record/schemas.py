@@ -32,6 +32,9 @@ SCHEMAS = {
     "coopsoar.GliderState": _obj("coopsoar.GliderState", {       # a sim.records.FlightRecord, mode named
         **{name: INTEGER if name in INTEGER_FIELDS else NUMBER for name in RECORD_FIELDS},
         "mode": STRING, "mode_code": INTEGER}),
+    "coopsoar.SeparationLoss": _obj("coopsoar.SeparationLoss", {     # a sim.separation.SeparationLoss, begun
+        "timestamp": TIME, "gliders": {"type": "array", "items": STRING}, "distance_m": NUMBER,
+        "horizontal_m": NUMBER, "vertical_m": NUMBER, "modes": {"type": "array", "items": STRING}}),
     "coopsoar.Energy": _obj("coopsoar.Energy", {
         "t": NUMBER, "s_m": NUMBER, "predicted_height_loss_m": NUMBER, "flown_height_loss_m": NUMBER,
         "error_m": NUMBER}),
