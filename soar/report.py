@@ -349,6 +349,17 @@ def _air_rows(scenario: Scenario, summary: RunSummary) -> list[dict]:
 FIELD_COLUMNS = [("id", "landing field", "{}"), ("x", "x m", "{:.0f}"), ("y", "y m", "{:.0f}"),
                  ("radius_m", "radius m", "{:.0f}")]
 FIELD_NOTE = "Where a glider may land safely besides its goal: a landing within the radius is a landing there."
+SEPARATION_COLUMNS = [("id", "glider", "{}"), ("with", "closest teammate", "{}"), ("t", "at s", "{:.1f}"),
+                      ("distance", "3-D m", "{:.1f}"), ("horizontal", "horizontal m", "{:.1f}"),
+                      ("vertical", "vertical m", "{:.1f}"), ("losses", "losses of separation", "{}")]
+SEPARATION_NOTE = ("Each glider's closest approach to a teammate as flown (true positions, every logging step), and "
+                   "the losses of separation it was in: times inside both distances of the safety volume.")
+
+
+def _separation_rows(summary: RunSummary) -> list[dict]:
+    return [{"id": g.id, "with": g.min_separation_with, "t": g.min_separation_t_s, "distance": g.min_separation_m,
+             "horizontal": g.min_separation_horizontal_m, "vertical": g.min_separation_vertical_m,
+             "losses": g.separation_losses} for g in summary.gliders if g.min_separation_with is not None]
 
 
 def _field_rows(scenario: Scenario) -> list[dict]:
@@ -641,7 +652,7 @@ def _md_replans(summary: RunSummary) -> list[str]:
 def _markdown(scenario: Scenario, summary: RunSummary, sections: list[dict]) -> str:
     out = [f"# Energy report: {scenario.name}", "", _intro(scenario, summary), "", "## Arrival heights", "",
            _md_table(_arrival_rows(scenario, summary), ARRIVAL_COLUMNS), "", *_md_air(scenario, summary),
-           *_md_replans(summary), *_md_fields(scenario),
+           *_md_replans(summary), *_md_fields(scenario), *_md_separation(summary),
            "![map](report_map.png)", "",
            "## Cruise loss by model", "", CRUISE_NOTE, "", _md_table(_summary_rows(summary, sections), SUMMARY_COLUMNS), ""]
     for g, s in zip(summary.gliders, sections):
@@ -658,6 +669,11 @@ def _markdown(scenario: Scenario, summary: RunSummary, sections: list[dict]) -> 
                 f"### Causes of the difference from the {_reference(s)} (flown - predicted, m of height)", "",
                 "\n".join(f"- {k}: {v:+.1f}" for k, v in s["causes"].items()), ""]
     return "\n".join(out)
+
+
+def _md_separation(summary: RunSummary) -> list[str]:
+    rows = _separation_rows(summary)
+    return ["## Separation", "", SEPARATION_NOTE, "", _md_table(rows, SEPARATION_COLUMNS), ""] if rows else []
 
 
 def _md_fields(scenario: Scenario) -> list[str]:
@@ -701,6 +717,8 @@ def _html(scenario: Scenario, summary: RunSummary, sections: list[dict], picture
              *(["<h3>Replans</h3>", _html_table(_replan_rows(summary), REPLAN_COLUMNS)] if _replan_rows(summary) else []),
              *(["<h3>Landing fields</h3>", f"<p>{html.escape(FIELD_NOTE)}</p>",
                 _html_table(_field_rows(scenario), FIELD_COLUMNS)] if scenario.landing_fields else []),
+             *(["<h3>Separation</h3>", f"<p>{html.escape(SEPARATION_NOTE)}</p>",
+                _html_table(_separation_rows(summary), SEPARATION_COLUMNS)] if _separation_rows(summary) else []),
              "<h2>Map and height profiles</h2>", '<div class="figs">' + "".join(figures) + "</div>",
              "<h2>Cruise loss by model</h2>", f"<p>{html.escape(CRUISE_NOTE)}</p>",
              _html_table(_summary_rows(summary, sections), SUMMARY_COLUMNS)]

@@ -130,3 +130,5 @@ def test_a_team_flight_reports_each_gliders_closest_teammate(s1_run):
     assert g1["min_separation_with"] == "g2" and g2["min_separation_with"] == "g1"
     assert g1["min_separation_m"] == g2["min_separation_m"] > 50.0
     assert summary["separation_losses"] == [] and g1["separation_losses"] == 0
+    report = (s1_run / "report.md").read_text()
+    assert "## Separation" in report and f"| g1 | g2 | {g1['min_separation_t_s']:.1f} |" in report
