@@ -104,3 +104,17 @@ def test_the_mcap_has_each_loss_of_separation_on_its_own_topic(tmp_path):
     assert loss["gliders"] == ["g1", "g2"] and loss["horizontal_m"] < 50.0 and loss["vertical_m"] < 15.0
     logged = [m for topic, m in messages if topic.endswith("/events") and "separation_loss" in m["message"]]
     assert len(logged) == 2 and all(m["level"] == 4 for m in logged)
+
+
+def test_the_rerun_recording_draws_each_loss_of_separation_between_the_two_gliders(tmp_path):
+    import rerun.chunk
+
+    from soar.record.rerun_log import RerunRecorder
+
+    scenario = parse_scenario(crossing(0.0))
+    plan, air = planner.plan(scenario), ThermalField.actual(scenario)
+    recorder = RerunRecorder(tmp_path / "flight.rrd", scenario, plan, 0, air)
+    (g1, _) = fly_plan(scenario, plan, air, recorders=(recorder,), start_airframe=start_point_mass)
+    chunks = [c for c in rerun.chunk.RrdReader(str(tmp_path / "flight.rrd")).store().stream()
+              if c.entity_path == "/world/separation/g1-g2"]
+    assert sum(c.num_rows for c in chunks) == len(g1.separation_losses) == 1

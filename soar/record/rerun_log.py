@@ -199,6 +199,18 @@ class RerunRecorder:
 
     def event(self, glider: str, event: dict) -> None:
         self.events.append((event["t"], f"{glider} {event['type']}: {event_text(event)}"))
+        if event["type"] == "separation_loss" and glider == event["gliders"][0]:
+            self._separation_loss(event)
+
+    def _separation_loss(self, event: dict) -> None:
+        """A loss of separation as it begins: a red line between the two gliders (their latest records: the
+        monitor sees the logging step both have just recorded), labelled with the distances."""
+        a, b = event["gliders"]
+        c = COLUMN
+        ends = [[row[c["x"]], row[c["y"]], row[c["height_m"]]] for row in (self.rows[a][-1], self.rows[b][-1])]
+        label = f"{a}-{b}: {event['horizontal_m']:.0f} m apart, {event['vertical_m']:.0f} m above"
+        self.rec.set_time("sim_time", duration=event["t"])
+        self.rec.log(f"/world/separation/{a}-{b}", rr.LineStrips3D([ends], colors=[[230, 30, 30]], labels=[label]))
 
     def flush(self) -> None:
         """Send the rows not sent yet as columns."""
