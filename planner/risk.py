@@ -49,13 +49,9 @@ class FinalGlide:
     def height(self, here: complex, target: complex) -> float:
         if not self.physical:
             return abs(target - here) / self.settings.glide_ratio
-        return final_glide_height(self.polar, here, target, self.wind, self.airspeed(here, target))
-
-    def airspeed(self, here: complex, target: complex) -> float:
-        if not self.settings.speed_to_fly or here == target:
-            return self.settings.cruise_speed_mps
-        relative = self.wind * ((target - here) / abs(target - here)).conjugate()
-        return self.polar.speed_to_fly(relative.real, relative.imag)
+        if self.settings.speed_to_fly:
+            return self.polar.final_glide(target - here, self.wind)[0]
+        return self.polar.glide_height(target - here, self.wind, self.settings.cruise_speed_mps)
 
 
 # --- the planned heights along a route -------------------------------------------------------------------
@@ -107,8 +103,7 @@ def _predicted_heights(scenario: Scenario, route: GliderRoute, glider: Glider, i
 # --- fallbacks -------------------------------------------------------------------------------------------
 def landings(scenario: Scenario, glider: Glider) -> list[tuple[str, complex]]:
     """The safe landings of a glider: its goal, then the scenario's landing fields."""
-    fields = getattr(scenario, "landing_fields", ())
-    return [("goal", complex(*glider.goal))] + [(f.id, complex(*f.at)) for f in fields]
+    return [("goal", complex(*glider.goal))] + [(f.id, complex(*f.at)) for f in scenario.landing_fields]
 
 
 def best_fallback(glide: FinalGlide, here: complex, height: float, reserve: float,
@@ -171,12 +166,11 @@ def goal_probability(scenario: Scenario, plan: Plan, glider: str, confirmed: set
         if needed <= 0.0:
             continue
         thermal = thermals[leg.end_id]
-        sigma = getattr(thermal, "position_sigma_m", 0.0)
+        sigma = thermal.position_sigma_m
         if sigma > 0.0 and radius is None:
             radius = search_radius_m(scenario.aircraft)
         found = 1.0 if sigma <= 0.0 else -math.expm1(-(radius / sigma) ** 2)
-        probability *= getattr(thermal, "exists_probability", 1.0) * found * \
-            strong_enough(needed, getattr(thermal, "strength_sigma", 0.0))
+        probability *= thermal.exists_probability * found * strong_enough(needed, thermal.strength_sigma)
     return probability
 
 

@@ -186,10 +186,8 @@ class Autopilot:
         its route: circling, or landing already), for the replanner's landing when no plan brings it home."""
         if self.mode not in (Mode.CRUISE, Mode.REJOIN):
             return None
-        r, tactics = self.reading, self.tactics
-        reaches = [tactics.reach(f, r.position, r.height_m, r.wind) for f in tactics.fields]
-        reachable = [x for x in reaches if x.margin_m + tactics.reserve_m >= 0.0]
-        return max(reachable, key=lambda x: x.margin_m).landing if reachable else None
+        r = self.reading
+        return self.tactics.best_field(r.position, r.height_m, r.wind)
 
     # --- thermals ------------------------------------------------------------------------------------
     def _thermal_guidance(self, reading: Reading) -> PathAhead:

@@ -89,7 +89,7 @@ class ThermalMap:
         if seen is not None:
             return 1.0 if seen.found else 0.0
         forecast = next((th for th in self.forecast if th.id == thermal_id), None)
-        prior = getattr(forecast, "exists_probability", 1.0) if forecast is not None else 0.0
+        prior = forecast.exists_probability if forecast is not None else 0.0
         seconds, reported = self.searches.get(thermal_id, (0.0, -math.inf))
         if t - reported > DOUBT_FRESH_S:
             return prior

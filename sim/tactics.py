@@ -49,8 +49,7 @@ class Tactics:
     @classmethod
     def of(cls, scenario: Scenario, glider: Glider, polar: GlidePolar, capture_radius_m: float) -> Tactics:
         goal = SafeLanding("goal", complex(*glider.goal), capture_radius_m, is_goal=True)
-        fields = tuple(SafeLanding(f.id, complex(*f.at), f.radius_m)
-                       for f in getattr(scenario, "landing_fields", ()))
+        fields = tuple(SafeLanding(f.id, complex(*f.at), f.radius_m) for f in scenario.landing_fields)
         return cls(polar, scenario.planner.reserve_m, goal, fields)
 
     # --- final glides --------------------------------------------------------------------------------------
@@ -89,6 +88,10 @@ class Tactics:
             return None
         if any(self.needed_m(here, at, wind) <= height_m for at in thermals_ahead):
             return None
+        return self.best_field(here, height_m, wind)
+
+    def best_field(self, here: complex, height_m: float, wind: complex) -> SafeLanding | None:
+        """The field in final-glide reach above the ground with the most height to spare (None: none)."""
         reaches = [self.reach(field, here, height_m, wind) for field in self.fields]
         reachable = [r for r in reaches if r.margin_m + self.reserve_m >= 0.0]
         return max(reachable, key=lambda r: r.margin_m).landing if reachable else None

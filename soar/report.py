@@ -122,15 +122,23 @@ def verdict(scenario: Scenario, glider: GliderSummary, turn_aware: TurnAwareMode
         "thermal gains (achieved against planned)": sum(t.achieved_gain_m - t.planned_gain_m
                                                          for t in glider.thermals),
     }
-    difference = glider.final_height_m - glider.predicted_arrival_height_m
-    causes["wind" if wind else "tracking and the rest"] = difference - sum(causes.values())
+    return _verdict(scenario, glider, "the thesis model", glider.predicted_arrival_height_m, causes,
+                    "wind" if wind else "tracking and the rest")
+
+
+def _verdict(scenario: Scenario, glider: GliderSummary, model: str, predicted_m: float, causes: dict,
+             rest: str) -> tuple[str, dict]:
+    """Did the plan hold, and why not: ``causes`` completed by ``rest`` (what they leave of flown - predicted), so
+    that they add up to the difference, and the largest of them named."""
+    difference = glider.final_height_m - predicted_m
+    causes[rest] = difference - sum(causes.values())
     dominant = max(causes, key=lambda k: abs(causes[k]))
     margin = glider.final_height_m - scenario.planner.reserve_m
     held = glider.outcome == "goal" and margin >= 0
     text = (f"{'held' if held else 'did NOT hold'}: {glider.outcome}, arrival {glider.final_height_m:.1f} m "
-            f"({margin:+.1f} m against the {scenario.planner.reserve_m:.0f} m reserve) where the thesis model "
-            f"predicted {glider.predicted_arrival_height_m:.1f} m (flown - predicted {difference:+.1f} m); the "
-            f"largest cause is {dominant} ({causes[dominant]:+.1f} m)")
+            f"({margin:+.1f} m against the {scenario.planner.reserve_m:.0f} m reserve) where {model} predicted "
+            f"{predicted_m:.1f} m (flown - predicted {difference:+.1f} m); the largest cause is {dominant} "
+            f"({causes[dominant]:+.1f} m)")
     return text, causes
 
 
@@ -177,16 +185,8 @@ def height_verdict(scenario: Scenario, route: GliderRoute, glider: GliderSummary
     for t in glider.thermals:
         expected = predicted.thermal(t.id).gain_m if any(p.id == t.id for p in predicted.thermals) else 0.0
         causes[f"climb in {t.id} (achieved against predicted gain)"] = t.achieved_gain_m - expected
-    difference = glider.final_height_m - predicted.arrival_height_m
-    causes["where the flight stopped, and the rest"] = difference - sum(causes.values())
-    dominant = max(causes, key=lambda k: abs(causes[k]))
-    margin = glider.final_height_m - scenario.planner.reserve_m
-    held = glider.outcome == "goal" and margin >= 0
-    text = (f"{'held' if held else 'did NOT hold'}: {glider.outcome}, arrival {glider.final_height_m:.1f} m "
-            f"({margin:+.1f} m against the {scenario.planner.reserve_m:.0f} m reserve) where the plan predicted "
-            f"{predicted.arrival_height_m:.1f} m (flown - predicted {difference:+.1f} m); the largest cause is "
-            f"{dominant} ({causes[dominant]:+.1f} m)")
-    return text, causes
+    return _verdict(scenario, glider, "the plan", predicted.arrival_height_m, causes,
+                    "where the flight stopped, and the rest")
 
 
 # --- pictures ------------------------------------------------------------------------------------------
